@@ -1,0 +1,42 @@
+"""Error types of plancc. Each kind of bad input has its own exception type;
+the CLI catches PlanccError once and prints it as one line (docs/cli.md lists
+the exit codes)."""
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_BAD_INPUT = 2
+
+
+class PlanccError(Exception):
+    """Base class; `exit_code` is what the CLI returns."""
+
+    exit_code = EXIT_INTERNAL
+
+
+class InputError(PlanccError):
+    """A file or an argument the user gave is unusable.
+
+    The message names the file, the place in it and the problem, e.g.
+    ``parts/x.json: vertices[3][0]: not a finite number``.
+    """
+
+    exit_code = EXIT_BAD_INPUT
+
+    def __init__(self, source: str, place: str, problem: str):
+        self.source = source
+        self.place = place
+        self.problem = problem
+        where = f"{source}: {place}" if place else source
+        super().__init__(f"{where}: {problem}")
+
+
+class PartError(InputError):
+    """The part file is malformed or describes an impossible part."""
+
+
+class RigError(InputError):
+    """The rig file is malformed or its limits are impossible."""
+
+
+class ArgumentError(InputError):
+    """A command-line argument is unusable."""

@@ -1,0 +1,191 @@
+"""Tilt transitions between rest states: Lemma 9 and Theorem 16 (thesis
+§3.3, §7.3, §7.4; docs/mechanics.md "Tilt transitions").
+
+A tilt keeps the cone opening phi and turns the cone from one palm
+horizontal to the other horizontal. From a rest state, the outcome depends
+only on phi, and changes only at the critical openings phi_perp_k where the
+far palm is perpendicular to the vector from the CG to vertex v_k.
+
+Right-palm states are computed on the mirror image of the part (a
+counterclockwise tilt from the right palm is the mirror of a clockwise tilt
+from the left palm).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from plancc.friction import FrictionRule
+from plancc.geometry import PartGeometry, mirror_edge, resting_frame
+from plancc.rig import Rig
+from plancc.stability import edge_support, roll_targets
+from plancc.states import LEFT, RIGHT, State, other_palm, tilt_direction_from
+
+
+def critical_openings(geom: PartGeometry, edge: int) -> np.ndarray:
+    """phi_perp_k for every hull vertex k, part resting on `edge` on the left palm.
+
+    Lemma 9: phi_perp_k = pi/2 - atan2(v_k,y, v_k,x) (mod 2 pi), with v_k the
+    vector from the CG to vertex k in the resting frame. This is the signed
+    condition of docs/mechanics.md (the right palm's outward normal
+    n(phi) = (sin phi, cos phi) points along v_k); values outside (0, pi) are
+    NaN: no cone of that opening is perpendicular to v_k that way.
+    """
+    r = resting_frame(geom.hull, geom.cg, edge)
+    phi = np.mod(np.pi / 2.0 - np.arctan2(r[:, 1], r[:, 0]), 2.0 * np.pi)
+    phi[(phi <= 0.0) | (phi >= np.pi)] = np.nan
+    return phi
+
+
+@dataclass(frozen=True)
+class Band:
+    """One Lemma-9 interval: for phi_lo < phi < phi_hi the tilt from `start`
+    lands the part on hull edge `landing` of the other palm, which (after any
+    roll on the now horizontal palm) leaves it in rest state `to`.
+    `sliding` marks the band in which the part slides across the hinge on its
+    own resting edge (a sliding transfer)."""
+
+    start: State
+    phi_lo: float
+    phi_hi: float
+    landing: int
+    to: State
+    sliding: bool
+
+
+def _left_bands(geom: PartGeometry, edge: int, targets: np.ndarray) -> list[tuple[float, float, int, int]]:
+    """(phi_lo, phi_hi, landing edge, rest edge) for a clockwise tilt from (edge, left).
+
+    As phi falls from pi the ray from the CG along n(phi) sweeps
+    counterclockwise over the part's right side: it leaves through e_edge
+    (sliding transfer), then e_edge+1, e_edge+2, ...; e_k is hit for
+    phi_perp_{k+1} < phi < phi_perp_k.
+    """
+    n = geom.n
+    phis = critical_openings(geom, edge)
+    out = []
+    hi = math.pi
+    k = edge
+    for _ in range(n):
+        nxt = (k + 1) % n
+        lo = phis[nxt]
+        if np.isnan(lo):
+            lo = 0.0
+        if hi > lo:
+            out.append((float(lo), float(hi), k, int(targets[k])))
+        if lo <= 0.0:
+            break
+        hi = lo
+        k = nxt
+    return out
+
+
+def tilt_bands(geom: PartGeometry, state: State) -> list[Band]:
+    """All Lemma-9 bands of a tilt from rest state `state`, phi over (0, pi),
+    for infinite palms, before any rig limit; adjacent bands with the same
+    rest outcome are merged (their landing edge is the first one's)."""
+    n = geom.n
+    if state.palm == LEFT:
+        g, edge = geom, state.edge
+    else:
+        g, edge = geom.mirrored(), mirror_edge(n, state.edge)
+    targets = roll_targets(g)
+    to_palm = other_palm(state.palm)
+    bands: list[Band] = []
+    for lo, hi, landing, rest in _left_bands(g, edge, targets):
+        if state.palm == RIGHT:
+            landing, rest = mirror_edge(n, landing), mirror_edge(n, rest)
+        sliding = landing == state.edge
+        to = State(rest, to_palm)
+        if bands and bands[-1].to == to and not bands[-1].sliding and not sliding:
+            prev = bands[-1]
+            bands[-1] = Band(state, lo, prev.phi_hi, prev.landing, to, False)
+        else:
+            bands.append(Band(state, lo, hi, landing, to, sliding))
+    return bands
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A tilt motion out of a rest state (one arc family of the transition graph).
+
+    For phi_lo < phi < phi_hi, tilting in `direction` from `start` ends, in the
+    frictionless model, in `to_frictionless`; `to` is the set the friction rule
+    allows (thesis §5.2)."""
+
+    start: State
+    direction: str
+    phi_lo: float
+    phi_hi: float
+    to_frictionless: State
+    to: frozenset
+    landing: int
+    sliding: bool
+
+
+def rest_states(geom: PartGeometry) -> list[State]:
+    stable = np.flatnonzero(edge_support(geom).stable)
+    return [State(int(e), p) for p in (LEFT, RIGHT) for e in stable]
+
+
+def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule) -> list[Transition]:
+    """Every tilt transition out of every rest state, inside the rig's limits.
+
+    Rig limits (thesis §3.4): phi within Rig.tilt_phi_range() (phi_min and the
+    palm ranges), and no sliding transfer unless the rig allows it.
+    """
+    phi_lo_rig, phi_hi_rig = rig.tilt_phi_range()
+    out = []
+    for s in rest_states(geom):
+        for b in tilt_bands(geom, s):
+            if b.sliding and not rig.sliding_transfer:
+                continue
+            lo, hi = max(b.phi_lo, phi_lo_rig), min(b.phi_hi, phi_hi_rig)
+            if hi <= lo:
+                continue
+            out.append(Transition(s, tilt_direction_from(s.palm), lo, hi, b.to,
+                                  rule(b.to), b.landing, b.sliding))
+    return out
+
+
+@dataclass(frozen=True)
+class Motion:
+    """One Theorem-16 motion: a tilt in `direction` at any phi in (phi_lo, phi_hi).
+
+    `action` maps every rest state on the starting palm to the set of states
+    it may end in; a state missing from it cannot make this motion (a
+    forbidden sliding transfer, or the rig cuts its band)."""
+
+    direction: str
+    phi_lo: float
+    phi_hi: float
+    action: dict
+
+    @property
+    def phi_mid(self) -> float:
+        return 0.5 * (self.phi_lo + self.phi_hi)
+
+
+def theorem16_motions(transitions: list[Transition], rig: Rig) -> list[Motion]:
+    """The finite motion set of Theorem 16 (thesis §7.4).
+
+    For each tilt direction, sort all interval ends of all rest states on the
+    starting palm; between two consecutive ends every tilt acts the same on
+    every set of states, so one motion per interval is complete.
+    """
+    lo_rig, hi_rig = rig.tilt_phi_range()
+    motions = []
+    for direction in ("cw", "ccw"):
+        ts = [t for t in transitions if t.direction == direction]
+        ends = sorted({lo_rig, hi_rig} | {t.phi_lo for t in ts} | {t.phi_hi for t in ts})
+        for a, b in zip(ends[:-1], ends[1:]):
+            if b - a <= 1e-12:
+                continue
+            mid = 0.5 * (a + b)
+            action = {t.start: t.to for t in ts if t.phi_lo < mid < t.phi_hi}
+            if action:
+                motions.append(Motion(direction, a, b, action))
+    return motions
