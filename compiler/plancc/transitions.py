@@ -83,16 +83,23 @@ def _left_bands(geom: PartGeometry, edge: int, targets: np.ndarray) -> list[tupl
     return out
 
 
-def tilt_bands(geom: PartGeometry, state: State) -> list[Band]:
+def tilt_bands(geom: PartGeometry, state: State, _mirror: PartGeometry | None = None,
+               _targets: tuple[np.ndarray, np.ndarray] | None = None) -> list[Band]:
     """All Lemma-9 bands of a tilt from rest state `state`, phi over (0, pi),
     for infinite palms, before any rig limit; adjacent bands with the same
-    rest outcome are merged (their landing edge is the first one's)."""
+    rest outcome are merged (their landing edge is the first one's).
+
+    `_mirror` and `_targets` (the mirror image and the roll targets of the
+    part and of its mirror) may be passed to avoid recomputing them per state.
+    """
     n = geom.n
     if state.palm == LEFT:
         g, edge = geom, state.edge
+        targets = roll_targets(g) if _targets is None else _targets[0]
     else:
-        g, edge = geom.mirrored(), mirror_edge(n, state.edge)
-    targets = roll_targets(g)
+        g = geom.mirrored() if _mirror is None else _mirror
+        edge = mirror_edge(n, state.edge)
+        targets = roll_targets(g) if _targets is None else _targets[1]
     to_palm = other_palm(state.palm)
     bands: list[Band] = []
     for lo, hi, landing, rest in _left_bands(g, edge, targets):
@@ -138,9 +145,11 @@ def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule) -> list[T
     palm ranges), and no sliding transfer unless the rig allows it.
     """
     phi_lo_rig, phi_hi_rig = rig.tilt_phi_range()
+    mirror = geom.mirrored()
+    targets = (roll_targets(geom), roll_targets(mirror))
     out = []
     for s in rest_states(geom):
-        for b in tilt_bands(geom, s):
+        for b in tilt_bands(geom, s, mirror, targets):
             if b.sliding and not rig.sliding_transfer:
                 continue
             lo, hi = max(b.phi_lo, phi_lo_rig), min(b.phi_hi, phi_hi_rig)
