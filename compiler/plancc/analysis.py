@@ -22,7 +22,7 @@ from plancc.rig import Rig
 from plancc.stability import EdgeSupport, edge_support, roll_targets
 from plancc.states import LEFT, RIGHT, State
 from plancc.symmetry import rotational_symmetries
-from plancc.transitions import Motion, Transition, rest_states, theorem16_motions, tilt_transitions
+from plancc.transitions import Transition, critical_openings_by_direction, rest_states, tilt_transitions
 
 REPORT_FORMAT = "plancc-analysis"
 REPORT_VERSION = 1
@@ -40,7 +40,7 @@ class Analysis:
     frictionally_unstable: list
     friction_rolls: dict
     transitions: list
-    motions: list
+    critical_openings: dict
     graph: nx.DiGraph
     symmetry_shifts: list
     orientable: bool
@@ -79,7 +79,7 @@ def analyze(geom: PartGeometry, rig: Rig, mu_max: float,
         frictionally_unstable=unstable,
         friction_rolls=rolls,
         transitions=transitions,
-        motions=theorem16_motions(transitions, rig),
+        critical_openings=critical_openings_by_direction(transitions, rig),
         graph=graph,
         symmetry_shifts=rotational_symmetries(geom),
         orientable=is_orientable(frictionless_subgraph(graph), rests),
@@ -148,12 +148,7 @@ def analysis_json(a: Analysis, part_name: str, units: str, source: str,
         "friction_rolls": [{"from": s.as_json(names), "to": t.as_json(names)}
                            for s, t in a.friction_rolls.items()],
         "transitions": [_transition_json(t, names) for t in a.transitions],
-        "critical_openings": {
-            d: sorted({_num(m.phi_lo) for m in a.motions if m.direction == d}
-                      | {_num(m.phi_hi) for m in a.motions if m.direction == d})
-            for d in ("cw", "ccw")
-        },
-        "motions": [_motion_json(m, names) for m in a.motions],
+        "critical_openings": {d: [_num(x) for x in v] for d, v in a.critical_openings.items()},
         "symmetry_order": a.symmetry_order,
         "symmetry_shifts": a.symmetry_shifts,
         "orientable": a.orientable,
@@ -174,16 +169,6 @@ def _transition_json(t: Transition, names) -> dict:
         "to_frictionless": t.to_frictionless.as_json(names),
         "landing_edge": t.landing,
         "sliding_transfer": t.sliding,
-    }
-
-
-def _motion_json(m: Motion, names) -> dict:
-    return {
-        "direction": m.direction,
-        "phi_lo": _num(m.phi_lo),
-        "phi_hi": _num(m.phi_hi),
-        "action": [{"from": s.as_json(names), "to": [x.as_json(names) for x in sorted(to)]}
-                   for s, to in sorted(m.action.items())],
     }
 
 

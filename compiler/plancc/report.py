@@ -65,9 +65,9 @@ def analysis_table(a: Analysis, name: str, units: str) -> str:
             parts.append(f"{_deg(t.phi_lo)}-{_deg(t.phi_hi)} -> {to}{extra}")
         out.append(f"  {s.label(names):<12} {ts[0].direction:<4} " + "; ".join(parts))
     out.append("")
-    out.append(f"Theorem-16 motions: {len(a.motions)} "
-               f"({sum(m.direction == 'cw' for m in a.motions)} cw, "
-               f"{sum(m.direction == 'ccw' for m in a.motions)} ccw)")
+    co = a.critical_openings
+    out.append("Theorem-16 critical openings (deg): "
+               + "; ".join(f"{d} " + " ".join(_deg(x) for x in co[d]) for d in ("cw", "ccw")))
     shifts = ", ".join(str(k) for k in a.symmetry_shifts[1:])
     out.append(f"symmetry order {a.symmetry_order}" +
                (f" (edge shifts {shifts}): orient only modulo these rotations" if shifts else ""))

@@ -13,6 +13,7 @@ from the left palm).
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -178,23 +179,47 @@ class Motion:
         return 0.5 * (self.phi_lo + self.phi_hi)
 
 
+def critical_openings_by_direction(transitions: list[Transition], rig: Rig) -> dict[str, list[float]]:
+    """Sorted interval ends of all tilt transitions, per direction (the zeta_i
+    of Theorem 16, thesis §7.4), with the rig's phi range as outer ends."""
+    lo_rig, hi_rig = rig.tilt_phi_range()
+    out = {}
+    for direction in ("cw", "ccw"):
+        ends = {lo_rig, hi_rig}
+        for t in transitions:
+            if t.direction == direction:
+                ends.add(t.phi_lo)
+                ends.add(t.phi_hi)
+        out[direction] = sorted(ends)
+    return out
+
+
 def theorem16_motions(transitions: list[Transition], rig: Rig) -> list[Motion]:
     """The finite motion set of Theorem 16 (thesis §7.4).
 
     For each tilt direction, sort all interval ends of all rest states on the
     starting palm; between two consecutive ends every tilt acts the same on
-    every set of states, so one motion per interval is complete.
+    every set of states, so one motion per interval is complete. Its size
+    grows as N^3 for an N-gon with every edge stable, so the planner builds it
+    only when it needs it.
     """
-    lo_rig, hi_rig = rig.tilt_phi_range()
+    by_start: dict = {}
+    for t in transitions:
+        by_start.setdefault((t.direction, t.start), []).append(t)
+    for ts in by_start.values():
+        ts.sort(key=lambda t: t.phi_lo)
     motions = []
-    for direction in ("cw", "ccw"):
-        ts = [t for t in transitions if t.direction == direction]
-        ends = sorted({lo_rig, hi_rig} | {t.phi_lo for t in ts} | {t.phi_hi for t in ts})
+    for direction, ends in critical_openings_by_direction(transitions, rig).items():
+        starts = [(s, ts, [t.phi_lo for t in ts]) for (d, s), ts in by_start.items() if d == direction]
         for a, b in zip(ends[:-1], ends[1:]):
             if b - a <= 1e-12:
                 continue
             mid = 0.5 * (a + b)
-            action = {t.start: t.to for t in ts if t.phi_lo < mid < t.phi_hi}
+            action = {}
+            for s, ts, los in starts:
+                i = bisect.bisect_right(los, mid) - 1
+                if i >= 0 and ts[i].phi_lo < mid < ts[i].phi_hi:
+                    action[s] = ts[i].to
             if action:
                 motions.append(Motion(direction, a, b, action))
     return motions
