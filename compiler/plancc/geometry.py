@@ -144,7 +144,7 @@ def mirror_edge(n: int, edge: int) -> int:
     return (-edge - 1) % n
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PartGeometry:
     """What the mechanics need of a part: its hull, CG and radius of gyration.
 

@@ -25,6 +25,10 @@ from plancc.rig import Rig
 from plancc.stability import edge_support, roll_targets
 from plancc.states import LEFT, RIGHT, State, other_palm, tilt_direction_from
 
+# Openings closer than this (rad) are the same opening: a band narrower than
+# it is rounding noise (e.g. a breakpoint that falls on the rig's phi limit).
+ANGLE_TOL = 1e-9
+
 
 def critical_openings(geom: PartGeometry, edge: int) -> np.ndarray:
     """phi_perp_k for every hull vertex k, part resting on `edge` on the left palm.
@@ -75,7 +79,7 @@ def _left_bands(geom: PartGeometry, edge: int, targets: np.ndarray) -> list[tupl
         lo = phis[nxt]
         if np.isnan(lo):
             lo = 0.0
-        if hi > lo:
+        if hi - lo > ANGLE_TOL:
             out.append((float(lo), float(hi), k, int(targets[k])))
         if lo <= 0.0:
             break
@@ -154,7 +158,7 @@ def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule) -> list[T
             if b.sliding and not rig.sliding_transfer:
                 continue
             lo, hi = max(b.phi_lo, phi_lo_rig), min(b.phi_hi, phi_hi_rig)
-            if hi <= lo:
+            if hi - lo <= ANGLE_TOL:
                 continue
             out.append(Transition(s, tilt_direction_from(s.palm), lo, hi, b.to,
                                   rule(b.to), b.landing, b.sliding))
@@ -190,7 +194,11 @@ def critical_openings_by_direction(transitions: list[Transition], rig: Rig) -> d
             if t.direction == direction:
                 ends.add(t.phi_lo)
                 ends.add(t.phi_hi)
-        out[direction] = sorted(ends)
+        merged: list[float] = []
+        for x in sorted(ends):
+            if not merged or x - merged[-1] > ANGLE_TOL:
+                merged.append(x)
+        out[direction] = merged
     return out
 
 
@@ -212,8 +220,6 @@ def theorem16_motions(transitions: list[Transition], rig: Rig) -> list[Motion]:
     for direction, ends in critical_openings_by_direction(transitions, rig).items():
         starts = [(s, ts, [t.phi_lo for t in ts]) for (d, s), ts in by_start.items() if d == direction]
         for a, b in zip(ends[:-1], ends[1:]):
-            if b - a <= 1e-12:
-                continue
             mid = 0.5 * (a + b)
             action = {}
             for s, ts, los in starts:

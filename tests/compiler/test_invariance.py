@@ -75,6 +75,10 @@ def nondegenerate(g):
        reverse=st.booleans(), cg_frac=st.tuples(st.floats(-0.3, 0.3), st.floats(-0.3, 0.3)))
 def test_analysis_is_invariant(poly, angle, scale, shift, start, reverse, cg_frac):
     cg = poly.mean(axis=0) + np.array(cg_frac) * 0.5
+    # the CG must lie inside the hull (the part loader rejects anything else)
+    d = np.roll(poly, -1, axis=0) - poly
+    rel = cg - poly
+    assume(np.all((d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]) / np.hypot(*d.T) > 0.02))
     g0 = part_geometry(poly, center_of_mass=cg)
     assume(nondegenerate(g0))
     c, s = math.cos(angle), math.sin(angle)
