@@ -45,12 +45,12 @@ def time_analyze(geom, repeat):
     return min(runs), statistics.median(runs), a
 
 
-def time_startup(repeat):
+def time_command(args, repeat):
     exe = os.path.join(os.path.dirname(sys.executable), "plancc")
     runs = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        subprocess.run([exe, "--version"], check=True, capture_output=True)
+        subprocess.run([exe, *args], check=True, capture_output=True)
         runs.append(time.perf_counter() - t0)
     return min(runs)
 
@@ -67,8 +67,11 @@ def main():
     for name, g in cases:
         best, med, a = time_analyze(g, args.repeat)
         print(f"| {name} | {g.n} | {len(a.transitions)} | {best * 1e3:.1f} | {med * 1e3:.1f} |")
-    print(f"\n`plancc --version` start-up (interpreter + imports), best of {args.repeat}: "
-          f"{time_startup(args.repeat) * 1e3:.0f} ms")
+    house_file = os.path.join(os.path.dirname(__file__), "..", "..", "parts", "house.json")
+    print(f"\nWhole commands, wall time, best of {args.repeat}:")
+    print(f"- `plancc --version` (interpreter only): {time_command(['--version'], args.repeat) * 1e3:.0f} ms")
+    print(f"- `plancc analyze parts/house.json --json` (interpreter, imports of numpy, networkx, "
+          f"jsonschema, shapely, and the work): {time_command(['analyze', house_file, '--json'], args.repeat) * 1e3:.0f} ms")
 
 
 if __name__ == "__main__":
