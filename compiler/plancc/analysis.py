@@ -33,6 +33,7 @@ class Analysis:
     geometry: PartGeometry
     rig: Rig
     mu_max: float
+    model: str
     support: EdgeSupport
     mu_crit: dict
     roll_targets: np.ndarray
@@ -52,11 +53,12 @@ class Analysis:
 
 
 def analyze(geom: PartGeometry, rig: Rig, mu_max: float,
-            rule: FrictionRule | None = None) -> Analysis:
+            rule: FrictionRule | None = None, model: str = "quasistatic") -> Analysis:
     """Stable edges, friction, tilt transitions, transition graph, symmetry
     and orientability of a part (lengths in the part's units, angles in rad).
 
-    `rule` is the friction rule (default: the thesis' rule for mu_max).
+    `rule` is the friction rule (default: the thesis' rule for mu_max);
+    `model` the transition model (plancc.transitions.MODELS).
     Orientability (§7.3) is judged on the frictionless graph, as in the
     thesis; `orientable_at_mu_max` only uses arcs the friction rule keeps
     certain.
@@ -66,12 +68,13 @@ def analyze(geom: PartGeometry, rig: Rig, mu_max: float,
     rests = rest_states(geom)
     unstable = [s for s in rests if len(rule(s)) > 1]
     rolls = {s: friction_roll_state(geom, s, support) for s in unstable}
-    transitions = tilt_transitions(geom, rig, rule)
+    transitions = tilt_transitions(geom, rig, rule, model)
     graph = transition_graph(rests, transitions)
     return Analysis(
         geometry=geom,
         rig=rig,
         mu_max=mu_max,
+        model=model,
         support=support,
         mu_crit=mu_crit(geom, support),
         roll_targets=roll_targets(geom, support),
@@ -142,6 +145,7 @@ def analysis_json(a: Analysis, part_name: str, units: str, source: str,
             "tilt_phi_range": [_num(lo_rig), _num(hi_rig)],
         },
         "mu_max": _num(a.mu_max),
+        "model": a.model,
         "edges": edges,
         "rest_states": [s.as_json(names) for s in a.rest_states],
         "frictionally_unstable": [s.as_json(names) for s in a.frictionally_unstable],

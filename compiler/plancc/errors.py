@@ -5,6 +5,7 @@ the exit codes)."""
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
+EXIT_DEVICE = 4  # plancc flash: the device is missing, silent, or refused the plan
 
 
 class PlanccError(Exception):
@@ -40,3 +41,25 @@ class RigError(InputError):
 
 class ArgumentError(InputError):
     """A command-line argument is unusable."""
+
+
+class PlanError(InputError):
+    """The plan file (plan.bin, docs/plan-format.md) is unreadable or invalid."""
+
+
+class DeviceError(PlanccError):
+    """The device (serial port, firmware) failed: a port that cannot be
+    opened, a device that does not answer, a plan the firmware refused.
+
+    The message names the port and the problem, e.g.
+    ``/dev/ttyACM0: the device refused the plan: error:42 plan: omega above
+    the firmware's top speed``. Exit code 4 (EXIT_DEVICE).
+    """
+
+    exit_code = EXIT_DEVICE
+
+    def __init__(self, port: str, problem: str, code: int | None = None):
+        self.port = port
+        self.problem = problem
+        self.code = code  # the firmware's error code, when it gave one
+        super().__init__(f"{port}: {problem}")

@@ -191,3 +191,32 @@ def is_stably_supported(geom: PartGeometry, state: State, phi: float, beta: floa
         cols.append(wrench(r[k], push))
     weight = np.array([math.sin(delta), -math.cos(delta), 0.0])
     return cone_contains(np.array(cols).T, -weight, tol=1e-9)
+
+
+class ShadowCache:
+    """beta_interval for many states and openings of one part, with the
+    resting frames of every (edge, palm) computed once."""
+
+    def __init__(self, geom: PartGeometry):
+        self.geom = geom
+        self.mirror = geom.mirrored()
+        self.vmap = mirror_indices(geom.n)
+        n = geom.n
+        self.frames = {
+            LEFT: [resting_frame(geom.hull, geom.cg, e) for e in range(n)],
+            "right": [resting_frame(self.mirror.hull, self.mirror.cg, mirror_edge(n, e)) for e in range(n)],
+        }
+
+    def interval(self, state: State, phi: float) -> tuple[float, float] | None:
+        """(beta_lo, beta_hi) of beta_interval(geom, state, phi), or None."""
+        if not 0.0 < phi < math.pi:
+            return None
+        r = self.frames[state.palm][state.edge]
+        edge = state.edge if state.palm == LEFT else mirror_edge(self.geom.n, state.edge)
+        got = _left_tilt_range(r, edge, phi)
+        if got is None:
+            return None
+        d_lo, d_hi, _ = got
+        bm = beta_max(phi)
+        lo, hi = bm - d_hi, bm - d_lo
+        return (lo, hi) if state.palm == LEFT else (-hi, -lo)

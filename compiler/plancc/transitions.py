@@ -24,6 +24,7 @@ from plancc.geometry import PartGeometry, mirror_edge, resting_frame
 from plancc.rig import Rig
 from plancc.stability import edge_support, roll_targets
 from plancc.states import LEFT, RIGHT, State, other_palm, tilt_direction_from
+from plancc.tilting import Tilter, refine_bands
 
 # Openings closer than this (rad) are the same opening: a band narrower than
 # it is rounding noise (e.g. a breakpoint that falls on the rig's phi limit).
@@ -88,11 +89,13 @@ def _left_bands(geom: PartGeometry, edge: int, targets: np.ndarray) -> list[tupl
     return out
 
 
-def tilt_bands(geom: PartGeometry, state: State, _mirror: PartGeometry | None = None,
-               _targets: tuple[np.ndarray, np.ndarray] | None = None) -> list[Band]:
-    """All Lemma-9 bands of a tilt from rest state `state`, phi over (0, pi),
-    for infinite palms, before any rig limit; adjacent bands with the same
-    rest outcome are merged (their landing edge is the first one's).
+def lemma9_bands(geom: PartGeometry, state: State, _mirror: PartGeometry | None = None,
+                 _targets: tuple[np.ndarray, np.ndarray] | None = None) -> list[Band]:
+    """The thesis' model: Lemma 9 applied once, then a roll on the horizontal
+    far palm. All bands of a tilt from rest state `state`, phi over (0, pi),
+    for infinite palms, before any rig limit, from phi = pi down; adjacent
+    bands with the same rest outcome are merged (their landing edge is the
+    first one's).
 
     `_mirror` and `_targets` (the mirror image and the roll targets of the
     part and of its mirror) may be passed to avoid recomputing them per state.
@@ -120,6 +123,61 @@ def tilt_bands(geom: PartGeometry, state: State, _mirror: PartGeometry | None = 
     return bands
 
 
+# Transition models: "lemma9" is the thesis' rule; "quasistatic" follows the
+# frictionless quasi-static tilt to its end (plancc.tilting), which also
+# catches a part that reaches the far palm out of equilibrium and rotates on.
+MODELS = ("quasistatic", "lemma9")
+# Below this opening the quasi-static follow-through is not evaluated (the
+# cone is so narrow that the part wedges in practice); Lemma 9 is used there.
+QUASISTATIC_FLOOR = math.radians(5.0)
+
+
+def tilt_bands(geom: PartGeometry, state: State, model: str = "quasistatic",
+               phi_range: tuple[float, float] = (0.0, math.pi),
+               tilter: Tilter | None = None, _mirror: PartGeometry | None = None,
+               _targets: tuple[np.ndarray, np.ndarray] | None = None) -> list[Band]:
+    """The bands of a tilt from rest state `state` in the given transition
+    model, from phi = pi down. For "quasistatic", the outcome over
+    phi_range (above QUASISTATIC_FLOOR) is the exact one of plancc.tilting,
+    found by refining the Lemma-9 bands; outside it the Lemma-9 bands are
+    returned as they are."""
+    l9 = lemma9_bands(geom, state, _mirror, _targets)
+    if model == "lemma9":
+        return l9
+    if model != "quasistatic":
+        raise ValueError(f"unknown transition model {model!r}")
+    lo_q = max(phi_range[0], QUASISTATIC_FLOOR)
+    hi_q = min(phi_range[1], math.pi)
+    tilter = Tilter(geom) if tilter is None else tilter
+    inside = [(max(b.phi_lo, lo_q), min(b.phi_hi, hi_q)) for b in l9
+              if min(b.phi_hi, hi_q) - max(b.phi_lo, lo_q) > ANGLE_TOL]
+    out: list[Band] = []
+    to_palm = other_palm(state.palm)
+    for lo, hi, r in refine_bands(tilter, state, sorted(inside)):
+        landing = next((s.edge for s in r.path if s.palm == to_palm), r.state.edge)
+        out.append(Band(state, lo, hi, landing, r.state, r.sliding))
+    # Lemma 9 outside the evaluated range
+    for b in l9:
+        for a, c in ((b.phi_lo, min(b.phi_hi, lo_q)), (max(b.phi_lo, hi_q), b.phi_hi)):
+            if c - a > ANGLE_TOL:
+                out.append(Band(state, a, c, b.landing, b.to, b.sliding))
+    # join the pieces (the evaluation stops 1e-6 short of pi)
+    merged: list[Band] = []
+    for b in sorted(out, key=lambda b: b.phi_lo):
+        if b.phi_hi - b.phi_lo < 1e-9:
+            continue
+        if merged and b.phi_lo - merged[-1].phi_hi < 2e-6 and \
+                (merged[-1].to, merged[-1].sliding) == (b.to, b.sliding):
+            p = merged[-1]
+            merged[-1] = Band(state, p.phi_lo, b.phi_hi, p.landing, p.to, p.sliding)
+        else:
+            merged.append(b)
+    if merged and math.pi - merged[-1].phi_hi < 2e-6:
+        p = merged[-1]
+        merged[-1] = Band(state, p.phi_lo, math.pi, p.landing, p.to, p.sliding)
+    return merged[::-1]
+
+
 @dataclass(frozen=True)
 class Transition:
     """A tilt motion out of a rest state (one arc family of the transition graph).
@@ -143,7 +201,8 @@ def rest_states(geom: PartGeometry) -> list[State]:
     return [State(int(e), p) for p in (LEFT, RIGHT) for e in stable]
 
 
-def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule) -> list[Transition]:
+def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule,
+                     model: str = "quasistatic") -> list[Transition]:
     """Every tilt transition out of every rest state, inside the rig's limits.
 
     Rig limits (thesis §3.4): phi within Rig.tilt_phi_range() (phi_min and the
@@ -152,9 +211,10 @@ def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule) -> list[T
     phi_lo_rig, phi_hi_rig = rig.tilt_phi_range()
     mirror = geom.mirrored()
     targets = (roll_targets(geom), roll_targets(mirror))
+    tilter = Tilter(geom) if model == "quasistatic" else None
     out = []
     for s in rest_states(geom):
-        for b in tilt_bands(geom, s, mirror, targets):
+        for b in tilt_bands(geom, s, model, (phi_lo_rig, phi_hi_rig), tilter, mirror, targets):
             if b.sliding and not rig.sliding_transfer:
                 continue
             lo, hi = max(b.phi_lo, phi_lo_rig), min(b.phi_hi, phi_hi_rig)

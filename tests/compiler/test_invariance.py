@@ -39,7 +39,14 @@ def convex_polygons(draw):
     return poly
 
 
-def summary(g):
+QS_RANGE = (math.radians(25.0), math.pi)
+
+
+def bands_of(g, state, model):
+    return tilt_bands(g, state, model, phi_range=QS_RANGE)
+
+
+def summary(g, model):
     """Mechanics keyed by vertex position, independent of edge numbering."""
     sup = edge_support(g)
     mc = mu_crit(g, sup)
@@ -52,35 +59,48 @@ def summary(g):
     for i in np.flatnonzero(sup.stable):
         for palm in (LEFT, RIGHT):
             bands[(int(i), palm)] = [(b.phi_lo, b.phi_hi, b.to.edge, b.to.palm, b.sliding)
-                                     for b in tilt_bands(g, State(int(i), palm))]
+                                     for b in bands_of(g, State(int(i), palm), model)]
     return sup, edges, bands
 
 
-def nondegenerate(g):
+def nondegenerate(g, model):
     sup = edge_support(g)
     tol = 1e-4 * g.size
     if np.any(np.abs(sup.w_left) < tol) or np.any(np.abs(sup.w_right) < tol):
         return False
     for i in np.flatnonzero(sup.stable):
         for palm in (LEFT, RIGHT):
-            for b in tilt_bands(g, State(int(i), palm)):
+            for b in bands_of(g, State(int(i), palm), model):
                 if b.phi_hi - b.phi_lo < 1e-5:
                     return False
     return True
 
 
-@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.filter_too_much])
-@given(poly=convex_polygons(), angle=st.floats(-math.pi, math.pi), scale=st.floats(0.01, 100.0),
+STRATEGY = dict(poly=convex_polygons(), angle=st.floats(-math.pi, math.pi), scale=st.floats(0.01, 100.0),
        shift=st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)), start=st.integers(0, 20),
        reverse=st.booleans(), cg_frac=st.tuples(st.floats(-0.3, 0.3), st.floats(-0.3, 0.3)))
-def test_analysis_is_invariant(poly, angle, scale, shift, start, reverse, cg_frac):
+
+
+@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.filter_too_much])
+@given(**STRATEGY)
+def test_analysis_is_invariant_lemma9(poly, angle, scale, shift, start, reverse, cg_frac):
+    check_invariance(poly, angle, scale, shift, start, reverse, cg_frac, "lemma9")
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.filter_too_much])
+@given(**STRATEGY)
+def test_analysis_is_invariant_quasistatic(poly, angle, scale, shift, start, reverse, cg_frac):
+    check_invariance(poly, angle, scale, shift, start, reverse, cg_frac, "quasistatic")
+
+
+def check_invariance(poly, angle, scale, shift, start, reverse, cg_frac, model):
     cg = poly.mean(axis=0) + np.array(cg_frac) * 0.5
     # the CG must lie inside the hull (the part loader rejects anything else)
     d = np.roll(poly, -1, axis=0) - poly
     rel = cg - poly
     assume(np.all((d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]) / np.hypot(*d.T) > 0.02))
     g0 = part_geometry(poly, center_of_mass=cg)
-    assume(nondegenerate(g0))
+    assume(nondegenerate(g0, model))
     c, s = math.cos(angle), math.sin(angle)
     rot = np.array([[c, -s], [s, c]])
 
@@ -98,8 +118,8 @@ def test_analysis_is_invariant(poly, angle, scale, shift, start, reverse, cg_fra
     emap = {i: int(np.argmin(np.hypot(*(g1.hull - img[i]).T))) for i in range(g0.n)}
     assert sorted(emap.values()) == list(range(g0.n))
 
-    sup0, e0, b0 = summary(g0)
-    sup1, e1, b1 = summary(g1)
+    sup0, e0, b0 = summary(g0, model)
+    sup1, e1, b1 = summary(g1, model)
     for i, j in emap.items():
         assert e0[i][0] == e1[j][0]
         assert np.allclose(e0[i][1:], e1[j][1:], rtol=1e-6, atol=1e-9, equal_nan=True)

@@ -21,7 +21,7 @@ from plancc.rig import Rig
 from plancc.stability import edge_support, roll_targets
 from plancc.states import LEFT, RIGHT, State
 from plancc.symmetry import symmetry_order
-from plancc.transitions import critical_openings, theorem16_motions, tilt_bands, tilt_transitions
+from plancc.transitions import critical_openings, lemma9_bands, theorem16_motions, tilt_bands, tilt_transitions
 
 HOUSE = [(-1, 0), (1, 0), (1, 2), (0, 3), (-1, 2)]  # thesis Figure 3.2 / 4.5 units
 A, B, C, D, E = range(5)
@@ -196,11 +196,34 @@ LEMMA9_HOUSE = {  # from edge on the left palm: breakpoints (deg), destinations 
 
 @pytest.mark.parametrize("edge", list(LEMMA9_HOUSE))
 def test_lemma9_house_left_palm(edge):
+    """The thesis' model (Lemma 9 once) reproduces the shared notes' table."""
     ends, dest = LEMMA9_HOUSE[edge]
-    bands = sorted(tilt_bands(house(2.0), State(edge, LEFT)), key=lambda b: b.phi_lo)
+    bands = sorted(lemma9_bands(house(2.0), State(edge, LEFT)), key=lambda b: b.phi_lo)
     assert [round(math.degrees(b.phi_hi), 1) for b in bands[:-1]] == ends
     assert [b.to for b in bands] == [State(d, RIGHT) for d in dest]
     assert [b.sliding for b in bands] == [False] * (len(bands) - 1) + [True]
+
+
+def test_quasistatic_model_differs_from_lemma9_only_in_c_top_band():
+    """Followed to the end, the tilt agrees with the table except from c at
+    wide openings: the part reaches the right palm on c out of equilibrium
+    (the right palm still steeper than c's tipping angle) and rotates on to b
+    on the LEFT palm, from where the rest of the tilt acts as on b."""
+    g = house(2.0)
+    for edge in range(5):
+        q = sorted(tilt_bands(g, State(edge, LEFT), phi_range=(math.radians(5), math.pi)),
+                   key=lambda b: b.phi_lo)
+        l9 = sorted(lemma9_bands(g, State(edge, LEFT)), key=lambda b: b.phi_lo)
+        if edge != C:
+            assert [(round(b.phi_lo, 6), round(b.phi_hi, 6), b.to, b.sliding) for b in q] == \
+                   [(round(b.phi_lo, 6), round(b.phi_hi, 6), b.to, b.sliding) for b in l9]
+            continue
+        top = [(round(math.degrees(b.phi_lo), 2), b.to, b.sliding) for b in q if b.phi_lo > math.radians(130)]
+        # 135-136.67: c slides across the hinge; 136.67-143.75: c rolls onto b
+        # (left) and b's own tilt lands c on the right palm, no sliding;
+        # 143.75-169.58: b then slides across; above: c slides across
+        assert top == [(135.0, State(C, RIGHT), True), (136.67, State(C, RIGHT), False),
+                       (143.75, State(B, RIGHT), True), (169.58, State(C, RIGHT), True)]
 
 
 def test_lemma9_house_right_palm_is_the_mirror():
@@ -210,6 +233,7 @@ def test_lemma9_house_right_palm_is_the_mirror():
     for edge in range(5):
         left = tilt_bands(g, State(edge, LEFT))
         right = tilt_bands(g, State(mirror[edge], RIGHT))
+        assert len(left) == len(right)
         assert np.allclose([(b.phi_lo, b.phi_hi) for b in left], [(b.phi_lo, b.phi_hi) for b in right])
         assert [State(mirror[b.to.edge], LEFT) for b in left] == [b.to for b in right]
 
@@ -232,9 +256,12 @@ def test_rig_limits_clip_transitions():
     thesis = tilt_transitions(g, Rig(), rule)
     lo = max(0.5, math.radians(30))
     assert all(t.phi_lo >= lo - 1e-12 and not t.sliding for t in thesis)
-    with_slide = tilt_transitions(g, Rig(sliding_transfer=True), rule)
+    with_slide = tilt_transitions(g, Rig(sliding_transfer=True), rule, model="lemma9")
     slides = [t for t in with_slide if t.sliding]
     assert len(slides) == 10 and all(t.to_frictionless.edge == t.start.edge for t in slides)
+    # followed to the end, c (left) and d (right) have three sliding bands each
+    q = [t for t in tilt_transitions(g, Rig(sliding_transfer=True), rule) if t.sliding]
+    assert len(q) == 14
     # from d on the left palm the band 6.7-83.3 deg (to a) is cut at 30 deg
     t = [t for t in thesis if t.start == State(D, LEFT) and t.to_frictionless == State(A, RIGHT)]
     assert len(t) == 1 and t[0].phi_lo == pytest.approx(lo)
@@ -250,10 +277,11 @@ def test_friction_rule_branches_arrivals():
             assert t.to == {t.to_frictionless}
 
 
-def test_theorem16_motions_partition_and_agree_with_bands():
+@pytest.mark.parametrize("model", ["lemma9", "quasistatic"])
+def test_theorem16_motions_partition_and_agree_with_bands(model):
     g = house(2.0)
     rig = Rig()
-    ts = tilt_transitions(g, rig, thesis_friction_rule(g, 0.2))
+    ts = tilt_transitions(g, rig, thesis_friction_rule(g, 0.2), model)
     motions = theorem16_motions(ts, rig)
     for direction in ("cw", "ccw"):
         ms = sorted((m for m in motions if m.direction == direction), key=lambda m: m.phi_lo)
@@ -268,7 +296,10 @@ def test_theorem16_motions_partition_and_agree_with_bands():
     # every state would make a sliding transfer, so no motion is left there
     cw = sorted((m for m in motions if m.direction == "cw"), key=lambda m: m.phi_lo)
     ends = [round(math.degrees(m.phi_lo), 1) for m in cw] + [round(math.degrees(cw[-1].phi_hi), 1)]
-    assert ends == [30.0, 36.3, 51.7, 53.7, 81.3, 83.3, 90.0, 128.3, 135.0, 141.7, 143.7, 171.3]
+    expected = [30.0, 36.3, 51.7, 53.7, 81.3, 83.3, 90.0, 128.3, 135.0, 141.7, 143.7, 171.3]
+    if model == "quasistatic":  # c's roll onto b and b's tilt to c: 136.7-143.7
+        expected = sorted(expected + [136.7])
+    assert ends == expected
 
 
 # --- equivalence-region shadows (Lemma 3, Theorem 6, §2.4) ---------------------

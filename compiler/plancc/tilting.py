@@ -1,0 +1,215 @@
+"""The quasi-static, frictionless tilt, followed exactly (thesis §3.1-3.2,
+Lemma 9 and its proof, §7.3).
+
+Lemma 9 applied once says where a tilt lands the part. Its proof assumes
+the part stops when it first reaches the far palm; it can get there while the
+far palm is still inclined and not be in equilibrium there, then rotate on
+(often back onto the next edge of the start palm, from where the rest of the
+tilt acts as on that edge). This module follows the part the whole way:
+
+1. the part rests in state s; the tilt goes on until beta leaves s's stable
+   interval (regions.beta_interval, Lemma 3) or the tilt ends;
+2. when it loses stability it rotates, at that fixed cone pose, in the
+   direction in which its potential falls (the potential along the
+   two-contact curve has no interior minima, §3.1), through the poses in
+   which a hull edge lies flat on a palm, and stops at the first one that is
+   a stable equilibrium at that pose;
+3. repeat from that state until the tilt ends.
+
+Everything is in the cone frame: hinge at the origin, left palm along angle
+(pi + phi)/2, right palm along (pi - phi)/2; the tilt beta turns gravity, so
+the potential of the part at orientation alpha is c(alpha) . (sin b, cos b),
+c(alpha) being its CG when it touches both palms.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from plancc.geometry import PartGeometry, rotation
+from plancc.regions import ShadowCache, beta_max
+from plancc.states import LEFT, RIGHT, State, other_palm
+
+_EPS_BETA = 1e-9     # how far past the loss of stability the direction is probed
+_EPS_ALPHA = 1e-7    # rotation probe (rad)
+SLIVER = 1e-6        # bands narrower than this (rad) are not real
+
+
+class TiltResult(NamedTuple):
+    """Where a tilt ends, and whether on the way the part slid across the hinge
+    on an edge (a sliding transfer, impossible with a gap at the hinge)."""
+
+    state: State
+    sliding: bool
+    path: tuple
+
+
+def _palm_normals(phi: float) -> tuple[np.ndarray, np.ndarray]:
+    """Outward unit normals of the left and right palm in the cone frame."""
+    a_l = 0.5 * (math.pi + phi) + 0.5 * math.pi
+    a_r = 0.5 * (math.pi - phi) - 0.5 * math.pi
+    return np.array([math.cos(a_l), math.sin(a_l)]), np.array([math.cos(a_r), math.sin(a_r)])
+
+
+def _edge_normal_angles(geom: PartGeometry) -> np.ndarray:
+    d = np.roll(geom.hull, -1, axis=0) - geom.hull
+    return np.arctan2(-d[:, 0], d[:, 1])
+
+
+def flush_orientation(geom: PartGeometry, state: State, phi: float,
+                      nu: np.ndarray | None = None) -> float:
+    """Part orientation alpha (cone frame) at which the edge of `state` lies flat on its palm."""
+    nu = _edge_normal_angles(geom) if nu is None else nu
+    o_l, o_r = _palm_normals(phi)
+    o = o_l if state.palm == LEFT else o_r
+    return float(np.mod(math.atan2(o[1], o[0]) - nu[state.edge], 2 * math.pi))
+
+
+def potential(geom: PartGeometry, alpha: float, phi: float, beta: float) -> float:
+    """Height of the CG (per unit weight) with the part at orientation alpha
+    touching both palms, the cone tilted by beta (§3.1)."""
+    r = (geom.hull - geom.cg) @ rotation(alpha).T
+    o_l, o_r = _palm_normals(phi)
+    h = np.array([np.max(r @ o_l), np.max(r @ o_r)])
+    c = np.linalg.solve(np.array([o_l, o_r]), -h)
+    return float(c[0] * math.sin(beta) + c[1] * math.cos(beta))
+
+
+class Tilter:
+    """tilt_outcome for one part, with its frames and edge normals cached."""
+
+    def __init__(self, geom: PartGeometry):
+        self.geom = geom
+        self.shadows = ShadowCache(geom)
+        self.nu = _edge_normal_angles(geom)
+        self.r = geom.hull - geom.cg
+        self.states = [State(j, p) for p in (LEFT, RIGHT) for j in range(geom.n)]
+
+    def _stable_at(self, state: State, phi: float, beta: float) -> bool:
+        iv = self.shadows.interval(state, phi)
+        return iv is not None and iv[0] - 1e-9 <= beta <= iv[1] + 1e-9
+
+    def _potential(self, alpha: float, o_l, o_r, m_inv, beta: float) -> float:
+        r = self.r @ rotation(alpha).T
+        c = m_inv @ -np.array([np.max(r @ o_l), np.max(r @ o_r)])
+        return float(c[0] * math.sin(beta) + c[1] * math.cos(beta))
+
+    def outcome(self, state: State, phi: float, max_steps: int = 64) -> TiltResult:
+        """Follow a full tilt away from `state.palm` at opening phi (clockwise
+        from the left palm, counterclockwise from the right) and return where
+        the part ends with the other palm horizontal."""
+        cw = state.palm == LEFT
+        end = -beta_max(phi) if cw else beta_max(phi)
+        sign = -1.0 if cw else 1.0  # the direction beta moves in
+        o_l, o_r = _palm_normals(phi)
+        m_inv = np.linalg.inv(np.array([o_l, o_r]))
+        flush = {LEFT: np.mod(math.atan2(o_l[1], o_l[0]) - self.nu, 2 * math.pi),
+                 RIGHT: np.mod(math.atan2(o_r[1], o_r[0]) - self.nu, 2 * math.pi)}
+        cur = state
+        sliding = False
+        path = [state]
+        for _ in range(max_steps):
+            iv = self.shadows.interval(cur, phi)
+            if iv is None:
+                raise ArithmeticError(f"state {cur} has no stable tilt at phi={phi}")
+            loss = iv[0] if cw else iv[1]
+            if (loss - end) * -sign <= 1e-12:
+                return TiltResult(cur, sliding, tuple(path))
+            beta = loss + sign * _EPS_BETA
+            a0 = float(flush[cur.palm][cur.edge])
+            e_plus = self._potential(a0 + _EPS_ALPHA, o_l, o_r, m_inv, beta)
+            e_minus = self._potential(a0 - _EPS_ALPHA, o_l, o_r, m_inv, beta)
+            turn = 1.0 if e_plus < e_minus else -1.0
+            # every other edge-flat pose, in the order the rotation meets them
+            order = []
+            for palm in (LEFT, RIGHT):
+                d = np.mod(turn * (flush[palm] - a0), 2 * math.pi)
+                order.extend((float(d[j]), State(j, palm)) for j in range(self.geom.n))
+            order.sort(key=lambda x: x[0])
+            nxt = next((s for d, s in order if s != cur and self._stable_at(s, phi, beta)), None)
+            if nxt is None:
+                raise ArithmeticError(f"no equilibrium reached from {cur} at phi={phi}")
+            if nxt.edge == cur.edge and nxt.palm != cur.palm:
+                sliding = True
+            cur = nxt
+            path.append(cur)
+        raise ArithmeticError(f"tilt from {state} at phi={phi} did not settle")
+
+
+def tilt_outcome(geom: PartGeometry, state: State, phi: float) -> TiltResult:
+    """Where a full tilt at opening phi leaves the part (see Tilter.outcome)."""
+    return Tilter(geom).outcome(state, phi)
+
+
+def _same(a: TiltResult, b: TiltResult) -> bool:
+    return a.state == b.state and a.sliding == b.sliding
+
+
+def refine_bands(tilter: Tilter, state: State, bands: list[tuple[float, float]],
+                 step: float = math.radians(2.0), tol: float = 1e-10
+                 ) -> list[tuple[float, float, TiltResult]]:
+    """Piecewise-constant outcome of Tilter.outcome over the given phi ranges.
+
+    Each range (normally a Lemma-9 band, whose ends are where outcomes
+    usually change) is sampled just inside its ends and at least every
+    `step`; a change of outcome between neighbouring samples is located by
+    bisection to `tol`. A sub-band narrower than `step` whose outcome equals
+    that of both neighbouring samples can be missed; the brute-force tests
+    (tests/compiler/test_lemma9_bruteforce.py) measure how the result agrees
+    with an independent computation.
+    """
+    inset = 1e-6
+    out: list[tuple[float, float, TiltResult]] = []
+
+    def at(x):
+        for dx in (0.0, 10 * tol, -10 * tol, 1e-7, -1e-7):
+            try:
+                return tilter.outcome(state, x + dx)
+            except ArithmeticError:  # on a degenerate opening: look beside it
+                continue
+        raise ArithmeticError(f"no tilt outcome from {state} near phi={x}")
+
+    for lo, hi in bands:
+        hi = min(hi, math.pi - 1e-6)
+        if hi - lo <= 2 * inset:
+            continue
+        n = max(2, int(math.ceil((hi - lo) / step)) + 1)
+        xs = [lo + inset + (hi - lo - 2 * inset) * i / (n - 1) for i in range(n)]
+        res = [at(x) for x in xs]
+        start = lo
+        for (x0, r0), (x1, r1) in zip(zip(xs, res), zip(xs[1:], res[1:])):
+            # there may be several changes between two samples: find them in turn
+            a0, ra = x0, r0
+            while not _same(ra, r1):
+                a, b = a0, x1
+                while b - a > tol:
+                    m = 0.5 * (a + b)
+                    if _same(at(m), ra):
+                        a = m
+                    else:
+                        b = m
+                cut = b
+                out.append((start, cut, ra))
+                start = cut
+                a0 = cut + tol  # strictly increasing: the loop ends
+                ra = at(a0) if a0 < x1 else r1
+        out.append((start, hi, res[-1]))
+    # Slivers narrower than SLIVER are rounding artefacts at a breakpoint (an
+    # opening where the contact normal passes through the CG): give them to
+    # the band below. Then merge neighbours with the same outcome.
+    kept: list[tuple[float, float, TiltResult]] = []
+    for lo, hi, r in out:
+        if hi - lo < SLIVER and kept and abs(kept[-1][1] - lo) < 1e-12:
+            kept[-1] = (kept[-1][0], hi, kept[-1][2])
+        elif hi - lo > 1e-12:
+            kept.append((lo, hi, r))
+    merged: list[tuple[float, float, TiltResult]] = []
+    for lo, hi, r in kept:
+        if merged and _same(merged[-1][2], r) and abs(merged[-1][1] - lo) < 1e-12:
+            merged[-1] = (merged[-1][0], hi, merged[-1][2])
+        else:
+            merged.append((lo, hi, r))
+    return merged
