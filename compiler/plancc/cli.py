@@ -12,9 +12,14 @@ import math
 import sys
 
 from plancc import __version__
+from plancc.cli_compile import add_compile_parser
+from plancc.cli_plan import add_show_parser, add_trajectory_parser
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanccError
 
 DEFAULT_MU_MAX = 0.2  # the thesis' air table (§5.2.1)
+# planning model name -> transition model (plancc.transitions.MODELS)
+TRANSITION_MODEL = {"robust": "quasistatic", "thesis": "lemma9"}
+COMMANDS = ("analyze", "compile", "show", "trajectory")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -48,8 +53,14 @@ def _build_parser() -> argparse.ArgumentParser:
     a.add_argument("--json", action="store_true", help="print the JSON report (docs/analysis-report.md)")
     a.add_argument("--shadows", action="store_true",
                    help="with --json: include the equivalence-region shadows, sampled every degree")
+    a.add_argument("--model", choices=("robust", "thesis"), default="robust",
+                   help="transition model: 'robust' follows each tilt to its end (quasistatic), "
+                        "'thesis' applies Lemma 9 once (default: robust)")
     a.add_argument("-o", "--output", metavar="FILE", default=None, help="write the report to FILE instead of stdout")
     a.set_defaults(run=_cmd_analyze)
+    add_compile_parser(sub)
+    add_show_parser(sub)
+    add_trajectory_parser(sub)
     return p
 
 
@@ -83,7 +94,7 @@ def _cmd_analyze(args) -> int:
     from plancc.report import analysis_table
 
     part, rig, mu_max = _load_inputs(args)
-    result = analyze(part.geometry, rig, mu_max)
+    result = analyze(part.geometry, rig, mu_max, model=TRANSITION_MODEL[args.model])
     if args.json:
         doc = analysis_json(result, part.name, part.units, part.source, shadows=args.shadows)
         text = json.dumps(doc, indent=1) + "\n"
@@ -97,11 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = _build_parser()
     try:
-        if argv and not argv[0].startswith("-") and argv[0] not in ("analyze",):
-            if argv[0].endswith(".json"):
-                raise ArgumentError("plancc", argv[0],
-                                    "compiling a plan is not available yet in this version; "
-                                    "use 'plancc analyze PART.json'")
+        if argv and not argv[0].startswith("-") and argv[0] not in COMMANDS:
+            argv = ["compile", *argv]  # plancc PART.json -o plan.bin
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
             parser.print_help()

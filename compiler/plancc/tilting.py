@@ -24,6 +24,7 @@ c(alpha) being its CG when it touches both palms.
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import NamedTuple
 
@@ -36,6 +37,20 @@ from plancc.states import LEFT, RIGHT, State, other_palm
 _EPS_BETA = 1e-9     # how far past the loss of stability the direction is probed
 _EPS_ALPHA = 1e-7    # rotation probe (rad)
 SLIVER = 1e-6        # bands narrower than this (rad) are not real
+SNAP = 1e-7          # a change this close to a Lemma-9 breakpoint is at it
+
+
+class Fall(NamedTuple):
+    """One loss of stability on the way: at tilt `beta` the part left state
+    `frm` (orientation alpha_from in the cone frame), turning in direction
+    `turn` (+1 counterclockwise), and came to rest in `to` (alpha_to)."""
+
+    frm: State
+    to: State
+    beta: float
+    turn: float
+    alpha_from: float
+    alpha_to: float
 
 
 class TiltResult(NamedTuple):
@@ -45,6 +60,7 @@ class TiltResult(NamedTuple):
     state: State
     sliding: bool
     path: tuple
+    falls: tuple = ()
 
 
 def _palm_normals(phi: float) -> tuple[np.ndarray, np.ndarray]:
@@ -97,10 +113,26 @@ class Tilter:
         c = m_inv @ -np.array([np.max(r @ o_l), np.max(r @ o_r)])
         return float(c[0] * math.sin(beta) + c[1] * math.cos(beta))
 
-    def outcome(self, state: State, phi: float, max_steps: int = 64) -> TiltResult:
+    def _potentials(self, alphas: np.ndarray, o_l, o_r, m_inv, beta: float) -> np.ndarray:
+        """_potential for many orientations at once."""
+        c, s = np.cos(alphas), np.sin(alphas)
+        x, y = self.r[:, 0], self.r[:, 1]
+        rx = c[:, None] * x - s[:, None] * y  # (M, N) rotated vertices
+        ry = s[:, None] * x + c[:, None] * y
+        h = np.stack([np.max(rx * o_l[0] + ry * o_l[1], axis=1),
+                      np.max(rx * o_r[0] + ry * o_r[1], axis=1)])
+        cg = m_inv @ -h
+        return cg[0] * math.sin(beta) + cg[1] * math.cos(beta)
+
+    def outcome(self, state: State, phi: float, max_steps: int | None = None,
+                overshoot: int | None = None) -> TiltResult:
         """Follow a full tilt away from `state.palm` at opening phi (clockwise
         from the left palm, counterclockwise from the right) and return where
-        the part ends with the other palm horizontal."""
+        the part ends with the other palm horizontal.
+
+        `overshoot=i`: at the i-th fall the part rolls past the first
+        equilibrium it meets and stops at the next one (what too much kinetic
+        energy does, chapter 6)."""
         cw = state.palm == LEFT
         end = -beta_max(phi) if cw else beta_max(phi)
         sign = -1.0 if cw else 1.0  # the direction beta moves in
@@ -111,32 +143,61 @@ class Tilter:
         cur = state
         sliding = False
         path = [state]
-        for _ in range(max_steps):
+        falls = []
+        flush_all = np.concatenate([flush[LEFT], flush[RIGHT]])
+        for _ in range(4 * self.geom.n + 16 if max_steps is None else max_steps):
             iv = self.shadows.interval(cur, phi)
             if iv is None:
                 raise ArithmeticError(f"state {cur} has no stable tilt at phi={phi}")
             loss = iv[0] if cw else iv[1]
             if (loss - end) * -sign <= 1e-12:
-                return TiltResult(cur, sliding, tuple(path))
+                return TiltResult(cur, sliding, tuple(path), tuple(falls))
             beta = loss + sign * _EPS_BETA
             a0 = float(flush[cur.palm][cur.edge])
             e_plus = self._potential(a0 + _EPS_ALPHA, o_l, o_r, m_inv, beta)
             e_minus = self._potential(a0 - _EPS_ALPHA, o_l, o_r, m_inv, beta)
             turn = 1.0 if e_plus < e_minus else -1.0
             # every other edge-flat pose, in the order the rotation meets them
-            order = []
-            for palm in (LEFT, RIGHT):
-                d = np.mod(turn * (flush[palm] - a0), 2 * math.pi)
-                order.extend((float(d[j]), State(j, palm)) for j in range(self.geom.n))
-            order.sort(key=lambda x: x[0])
-            nxt = next((s for d, s in order if s != cur and self._stable_at(s, phi, beta)), None)
+            order = np.argsort(np.mod(turn * (flush_all - a0), 2 * math.pi), kind="stable")
+            stable = (self.states[i] for i in order
+                      if self.states[i] != cur and self._stable_at(self.states[i], phi, beta))
+            nxt = next(stable, None)
+            if overshoot == len(falls) and nxt is not None:
+                nxt = next(stable, nxt)
             if nxt is None:
                 raise ArithmeticError(f"no equilibrium reached from {cur} at phi={phi}")
             if nxt.edge == cur.edge and nxt.palm != cur.palm:
                 sliding = True
+            falls.append(Fall(cur, nxt, beta, turn, a0, float(flush[nxt.palm][nxt.edge])))
             cur = nxt
             path.append(cur)
         raise ArithmeticError(f"tilt from {state} at phi={phi} did not settle")
+
+
+    def well(self, fall: Fall, phi: float, samples: int = 96) -> tuple[float, float, float, float]:
+        """Potentials (per unit weight) of a fall: (at the start, at the rest
+        pose, the barrier out of the rest pose in the direction the part was
+        turning, squared CG distance from the hinge at the start).
+
+        The barrier is the highest point of the potential between the rest
+        pose and the next pose with an edge flat on a palm (thesis §3.1: in
+        between, the potential has no interior minimum)."""
+        o_l, o_r = _palm_normals(phi)
+        m_inv = np.linalg.inv(np.array([o_l, o_r]))
+        flush_all = np.concatenate([
+            np.mod(math.atan2(o_l[1], o_l[0]) - self.nu, 2 * math.pi),
+            np.mod(math.atan2(o_r[1], o_r[0]) - self.nu, 2 * math.pi)])
+        d = np.mod(fall.turn * (flush_all - fall.alpha_to), 2 * math.pi)
+        d = d[d > 1e-9]
+        span = float(d.min()) if len(d) else 2 * math.pi
+        b = fall.beta
+        e_from = self._potential(fall.alpha_from, o_l, o_r, m_inv, b)
+        e_to = self._potential(fall.alpha_to, o_l, o_r, m_inv, b)
+        alphas = fall.alpha_to + fall.turn * span * np.arange(1, samples + 1) / samples
+        barrier = float(np.max(self._potentials(alphas, o_l, o_r, m_inv, b)))
+        r = self.r @ rotation(fall.alpha_from).T
+        c = m_inv @ -np.array([np.max(r @ o_l), np.max(r @ o_r)])
+        return e_from, e_to, barrier, float(c @ c)
 
 
 def tilt_outcome(geom: PartGeometry, state: State, phi: float) -> TiltResult:
@@ -149,19 +210,23 @@ def _same(a: TiltResult, b: TiltResult) -> bool:
 
 
 def refine_bands(tilter: Tilter, state: State, bands: list[tuple[float, float]],
-                 step: float = math.radians(2.0), tol: float = 1e-10
-                 ) -> list[tuple[float, float, TiltResult]]:
+                 anchors: list[float] | None = None, step: float = math.radians(5.0),
+                 tol: float = 1e-10) -> list[tuple[float, float, TiltResult]]:
     """Piecewise-constant outcome of Tilter.outcome over the given phi ranges.
 
     Each range (normally a Lemma-9 band, whose ends are where outcomes
     usually change) is sampled just inside its ends and at least every
-    `step`; a change of outcome between neighbouring samples is located by
-    bisection to `tol`. A sub-band narrower than `step` whose outcome equals
-    that of both neighbouring samples can be missed; the brute-force tests
-    (tests/compiler/test_lemma9_bruteforce.py) measure how the result agrees
-    with an independent computation.
+    `step`. A change of outcome between neighbouring samples is first looked
+    for at the `anchors` in between (the Lemma-9 breakpoints of every state:
+    when the part rolls on to another state, that state's breakpoints
+    matter), then located by bisection to `tol`; several changes between two
+    samples are found one after the other. A sub-band narrower than `step`
+    whose outcome equals that of both neighbouring samples can be missed; the
+    brute-force tests (tests/compiler/test_lemma9_bruteforce.py) measure how
+    the result agrees with an independent computation.
     """
     inset = 1e-6
+    anchors = sorted(anchors or [])
     out: list[tuple[float, float, TiltResult]] = []
 
     def at(x):
@@ -171,6 +236,33 @@ def refine_bands(tilter: Tilter, state: State, bands: list[tuple[float, float]],
             except ArithmeticError:  # on a degenerate opening: look beside it
                 continue
         raise ArithmeticError(f"no tilt outcome from {state} near phi={x}")
+
+    def next_change(a0, ra, x1):
+        """The first phi in (a0, x1) where the outcome stops being ra."""
+        i = bisect.bisect_right(anchors, a0)
+        while i < len(anchors) and anchors[i] < x1:
+            c = anchors[i]
+            if not _same(at(c + 1e-9), ra):
+                # the change is at or before c: at c if just below is still ra
+                if c - 1e-9 <= a0 or _same(at(c - 1e-9), ra):
+                    return c
+                x1 = c
+                break
+            i += 1
+        a, b = a0, x1
+        while b - a > tol:
+            m = 0.5 * (a + b)
+            if _same(at(m), ra):
+                a = m
+            else:
+                b = m
+        # next to a breakpoint the outcome is numerically ambiguous over ~1e-9:
+        # a change that close to one is at the breakpoint
+        j = bisect.bisect_left(anchors, b)
+        for c in anchors[max(0, j - 1):j + 1]:
+            if abs(c - b) < SNAP and c > a0:
+                return c
+        return b
 
     for lo, hi in bands:
         hi = min(hi, math.pi - 1e-6)
@@ -184,17 +276,12 @@ def refine_bands(tilter: Tilter, state: State, bands: list[tuple[float, float]],
             # there may be several changes between two samples: find them in turn
             a0, ra = x0, r0
             while not _same(ra, r1):
-                a, b = a0, x1
-                while b - a > tol:
-                    m = 0.5 * (a + b)
-                    if _same(at(m), ra):
-                        a = m
-                    else:
-                        b = m
-                cut = b
+                cut = next_change(a0, ra, x1)
                 out.append((start, cut, ra))
                 start = cut
-                a0 = cut + tol  # strictly increasing: the loop ends
+                # skip the numerically ambiguous neighbourhood of the cut
+                # (strictly increasing, so the loop ends)
+                a0 = cut + SLIVER
                 ra = at(a0) if a0 < x1 else r1
         out.append((start, hi, res[-1]))
     # Slivers narrower than SLIVER are rounding artefacts at a breakpoint (an

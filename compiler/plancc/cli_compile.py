@@ -1,0 +1,186 @@
+"""`plancc PART.json -o plan.bin` (also `plancc compile ...`): compile a plan
+(docs/cli.md, docs/planning.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from plancc.errors import ArgumentError, PlanccError
+
+EXIT_UNREACHABLE = 3
+
+
+class UnreachableGoal(PlanccError):
+    """No plan reaches the goal; the message says why. Exit code 3."""
+
+    exit_code = EXIT_UNREACHABLE
+
+
+def _ratio(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(x) or x < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0: {text!r}")
+    return x
+
+
+def add_compile_parser(sub) -> argparse.ArgumentParser:
+    c = sub.add_parser("compile", help="compile a plan (also: plancc PART.json -o plan.bin)",
+                       description="Compile a plan that takes the part to its goal state.")
+    c.add_argument("part", metavar="PART.json")
+    c.add_argument("-o", "--output", metavar="PLAN.bin", default=None, help="write the plan here")
+    c.add_argument("--goal", metavar="EDGE:PALM", default=None,
+                   help="goal state (default: the part's goal, else the reachable state with the deepest well)")
+    c.add_argument("--start", metavar="EDGE:PALM|unknown", default="unknown",
+                   help="start state, or 'unknown' (any rest state, as after a drop; the default)")
+    c.add_argument("--mu-max", type=_ratio, default=None, help="friction bound (default: the part's, else 0.2)")
+    c.add_argument("--restitution", type=_ratio, default=None,
+                   help="coefficient of restitution for the speed limits (default: the part's, else 0.1)")
+    c.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
+    c.add_argument("--model", choices=("robust", "thesis"), default="robust",
+                   help="'robust' (default) or the thesis' purely geometric model")
+    c.add_argument("--modulo-symmetry", action="store_true",
+                   help="for a symmetric part, accept any state that looks the same as the goal")
+    c.add_argument("--all-goals", action="store_true", help="plan for every goal and report each")
+    c.add_argument("--report", metavar="REPORT.json", default=None, help="with --all-goals: write the JSON report here")
+    c.add_argument("--json", action="store_true", help="print the result as JSON")
+    c.set_defaults(run=run_compile)
+    return c
+
+
+def _planner(args):
+    from dataclasses import replace
+
+    from plancc.cli import _load_inputs
+    from plancc.planner import Planner, PlanOptions
+
+    part, rig, mu_max = _load_inputs(args)
+    e = args.restitution
+    if e is None:
+        e = part.restitution if part.restitution is not None else 0.1
+    if e > 1:
+        raise ArgumentError("plancc", "--restitution", f"must lie in [0, 1]: {e}")
+    opts = PlanOptions.thesis() if args.model == "thesis" else PlanOptions()
+    opts = replace(opts, modulo_symmetry=args.modulo_symmetry)
+    return part, Planner(part.geometry, rig, mu_max, e, opts)
+
+
+def _state(part, text, what):
+    from plancc.partfile import parse_state
+
+    return parse_state(part.geometry, text, "plancc", what, error=ArgumentError)
+
+
+def result_json(part, planner, res) -> dict:
+    from plancc.planfile import encode_plan, plan_id
+
+    names = part.geometry.edge_names
+    d = {
+        "goal": res.goal.as_json(names),
+        "goal_set": [s.as_json(names) for s in sorted(res.goal_set)],
+        "start": "unknown" if len(res.start) > 1 else next(iter(res.start)).as_json(names),
+        "reachable": res.reachable,
+    }
+    if not res.reachable:
+        d["reason"] = res.reason
+        return d
+    data = encode_plan(res.plan)
+    d.update({
+        "motions": len(res.steps),
+        "plan_steps": len(res.plan.steps),
+        "plan_bytes": len(data),
+        "plan_id": f"0x{plan_id(data):08X}",
+        "cycle_time_s": round(res.cycle_time, 3),
+        "margin_min_deg": round(res.margin_min_deg, 2),
+        "steps": [{
+            "direction": s.window.direction,
+            "phi": round(s.window.phi, 6),
+            "phi_interval": [round(s.window.phi_lo, 6), round(s.window.phi_hi, 6)],
+            "margin_deg": round(s.window.margin_deg, 2),
+            "omega": round(s.omega, 4),
+            "omega_impact": None if math.isinf(s.omega_impact) else round(s.omega_impact, 4),
+            "omega_centrifugal": round(s.omega_centrifugal, 4),
+            "before": [x.as_json(names) for x in sorted(s.before)],
+            "after": [x.as_json(names) for x in sorted(s.after)],
+        } for s in res.steps],
+    })
+    return d
+
+
+def _summary_line(part, res) -> str:
+    names = part.geometry.edge_names
+    if not res.reachable:
+        return f"{res.goal.label(names):<12} no plan: {res.reason}"
+    return (f"{res.goal.label(names):<12} {len(res.steps):>2} motions, {len(res.plan.steps):>2} steps, "
+            f"cycle {res.cycle_time:6.1f} s, min margin {res.margin_min_deg:5.1f} deg")
+
+
+def run_compile(args) -> int:
+    from plancc.planfile import encode_plan, plan_id
+    from plancc.planner import deepest_well
+
+    part, planner = _planner(args)
+    names = part.geometry.edge_names
+    start = None if args.start == "unknown" else _state(part, args.start, "--start")
+    if start is not None and start not in planner.rests:
+        raise ArgumentError("plancc", "--start", f"{args.start} is not a rest state of the part")
+
+    if args.all_goals:
+        results = [planner.plan(g, start) for g in planner.rests]
+        doc = {"part": part.name, "model": args.model, "mu_max": planner.mu_max,
+               "restitution": planner.e, "goals": [result_json(part, planner, r) for r in results],
+               "reachable": sum(r.reachable for r in results), "total": len(results)}
+        if args.report:
+            try:
+                with open(args.report, "w", encoding="utf-8") as f:
+                    json.dump(doc, f, indent=1)
+                    f.write("\n")
+            except OSError as e:
+                raise ArgumentError(args.report, "", f"cannot write: {e.strerror}") from None
+        if args.json:
+            print(json.dumps(doc, indent=1))
+        else:
+            print(f"{part.name}: plans for {doc['reachable']} of {doc['total']} goals "
+                  f"(model {args.model}, mu_max {planner.mu_max:g}, e {planner.e:g})")
+            for r in results:
+                print("  " + _summary_line(part, r))
+        return 0
+
+    if args.goal is not None:
+        goal = _state(part, args.goal, "--goal")
+        res = planner.plan(goal, start)
+    elif part.goal is not None:
+        goal = _state(part, part.goal, "goal")
+        res = planner.plan(goal, start)
+    else:
+        # the reachable rest state with the deepest potential well
+        ranked = sorted(planner.rests, key=lambda s: s != deepest_well(part.geometry, planner.rests))
+        res = None
+        for g in ranked:
+            res = planner.plan(g, start)
+            if res.reachable:
+                break
+        if res is None or not res.reachable:
+            raise UnreachableGoal(f"{part.source}: no goal of the part can be reached "
+                                  f"(e.g. {ranked[0].label(names)}: {res.reason if res else 'no rest state'})")
+    if not res.reachable:
+        raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}")
+    data = encode_plan(res.plan)
+    if args.output:
+        try:
+            with open(args.output, "wb") as f:
+                f.write(data)
+        except OSError as e:
+            raise ArgumentError(args.output, "", f"cannot write: {e.strerror}") from None
+    if args.json:
+        print(json.dumps(result_json(part, planner, res), indent=1))
+    else:
+        where = f" -> {args.output}" if args.output else " (not written: no -o)"
+        print(f"{part.name}: {_summary_line(part, res).strip()}; {len(data)} bytes, "
+              f"id 0x{plan_id(data):08X}{where}")
+    return 0
+

@@ -1,0 +1,181 @@
+"""Plan search over sets of states (thesis chapter 5, §5.2; §7.4 Theorem 16).
+
+A node is the set of states the part may be in; a motion is one tilt at an
+opening phi, in one direction. Breadth-first backchaining (§5.1): start from
+the goal set and ask, for every motion, which states on the motion's start
+palm are surely carried into the current set (their friction outcomes all
+lie in it). The search ends when the start set fits.
+
+The first motion is special: it starts from the loading pose, where the part
+may rest on either palm. A tilt towards palm P leaves a part already on P
+where it is (it only levels P, Theorem 5), so the first motion may carry the
+start states on its start palm into the set and leave those on P in place.
+
+Openings: a motion's effect on a given set is the same over a run of
+consecutive Theorem-16 intervals; the planner picks the phi in the middle of
+the run (after the friction shift of its lower end, inside the robust phi
+window) and the margin is the distance to the nearer end. Search order is
+lexicographic: largest smallest margin first, then fewest motions, so the
+result is the most robust of the shortest among the most robust plans.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from plancc.states import CW, LEFT, RIGHT, State
+from plancc.transitions import Motion
+
+
+@dataclass(frozen=True)
+class Window:
+    """A tilt chosen for one step: direction, the run of openings that act the
+    same on the step's set (phi_lo, phi_hi), the chosen phi and its margin."""
+
+    direction: str
+    phi_lo: float
+    phi_hi: float
+    phi: float
+    margin_deg: float
+
+
+@dataclass(frozen=True)
+class Step:
+    """One motion of a plan and the state sets before and after it."""
+
+    window: Window
+    before: frozenset
+    after: frozenset
+
+
+# Chooses phi inside (lo, hi): returns (phi, margin in degrees) or None. The
+# flag says whether lo is a Lemma-9 breakpoint (not a rig limit).
+OpeningChooser = Callable[[float, float, bool], "tuple[float, float] | None"]
+
+
+def middle_opening(lo: float, hi: float, lo_is_breakpoint: bool) -> tuple[float, float]:
+    """The thesis' choice: the middle of the interval, margin = half its width."""
+    phi = 0.5 * (lo + hi)
+    return phi, math.degrees(0.5 * (hi - lo))
+
+
+def start_palm(direction: str) -> str:
+    return LEFT if direction == CW else RIGHT
+
+
+class SetSearch:
+    """Backchaining plan search over sets of rest states for one motion set."""
+
+    def __init__(self, states: list[State], motions: list[Motion], choose: OpeningChooser,
+                 rig_phi_lo: float):
+        self.states = list(states)
+        self.index = {s: i for i, s in enumerate(self.states)}
+        self.choose = choose
+        self.rig_phi_lo = rig_phi_lo
+        # per direction: motions sorted by phi, each as (lo, hi, {bit: outcome mask})
+        self.by_dir: dict[str, list[tuple[float, float, dict[int, int]]]] = {}
+        for d in ("cw", "ccw"):
+            ms = sorted((m for m in motions if m.direction == d), key=lambda m: m.phi_lo)
+            rows = []
+            for m in ms:
+                act = {}
+                for s, outs in m.action.items():
+                    if s in self.index:
+                        act[self.index[s]] = self.mask(o for o in outs if o in self.index) \
+                            if all(o in self.index for o in outs) else -1
+                rows.append((m.phi_lo, m.phi_hi, act))
+            self.by_dir[d] = rows
+        self.palm_mask = {p: self.mask(s for s in self.states if s.palm == p) for p in (LEFT, RIGHT)}
+
+    def mask(self, states) -> int:
+        m = 0
+        for s in states:
+            m |= 1 << self.index[s]
+        return m
+
+    def unmask(self, m: int) -> frozenset:
+        return frozenset(s for i, s in enumerate(self.states) if m >> i & 1)
+
+    def _pred(self, act: dict[int, int], target: int) -> int:
+        """States whose every outcome lies in `target`."""
+        p = 0
+        for bit, outs in act.items():
+            if outs >= 0 and outs & ~target == 0:
+                p |= 1 << bit
+        return p
+
+    def _runs(self, target: int, direction: str):
+        """(pred mask, Window) for every run of consecutive intervals whose
+        common predecessor set is non-empty."""
+        rows = self.by_dir[direction]
+        preds = [self._pred(act, target) for _, _, act in rows]
+        for j in range(len(rows)):
+            cur = preds[j]
+            for k in range(j, len(rows)):
+                if k > j and rows[k][0] - rows[k - 1][1] > 1e-9:
+                    break  # a gap: some opening in between acts differently
+                cur &= preds[k]
+                if not cur:
+                    break
+                lo, hi = rows[j][0], rows[k][1]
+                got = self.choose(lo, hi, lo - self.rig_phi_lo > 1e-9)
+                if got is None:
+                    continue
+                phi, margin = got
+                yield cur, Window(direction, lo, hi, phi, margin)
+
+    def search(self, start: frozenset, goal: frozenset) -> list[Step] | None:
+        """Most robust, then shortest, plan taking every state of `start` into `goal`."""
+        start_m = self.mask(start)
+        goal_m = self.mask(goal)
+        if start_m & ~goal_m == 0:
+            return []
+        tie = itertools.count()
+        # entries: (-margin, length, tie, node mask or -1 for START, back pointer)
+        heap = [(-math.inf, 0, next(tie), goal_m, None)]
+        popped: list[int] = []
+        while heap:
+            neg_margin, length, _, node, back = heapq.heappop(heap)
+            if node == -1:
+                return self._plan(back, start_m)
+            if any(node & ~q == 0 for q in popped):
+                continue  # a superset was reached with a label at least as good
+            popped.append(node)
+            for d in ("cw", "ccw"):
+                first_ok = start_m & ~(self.palm_mask[start_palm(d)] | (node & ~self.palm_mask[start_palm(d)]))
+                for pred, w in self._runs(node, d):
+                    margin = min(-neg_margin, w.margin_deg)
+                    entry_back = (w, pred, node, back)
+                    if first_ok == 0 and (start_m & self.palm_mask[start_palm(d)]) & ~pred == 0:
+                        heapq.heappush(heap, (-margin, length + 1, next(tie), -1, entry_back))
+                    heapq.heappush(heap, (-margin, length + 1, next(tie), pred, entry_back))
+        return None
+
+    def _plan(self, back, start_m: int) -> list[Step]:
+        """Steps in execution order from the back-pointer chain."""
+        chain = []
+        while back is not None:
+            w, pred, node, back = back
+            chain.append((w, node))
+        steps = []
+        cur = start_m
+        for w, node in chain:
+            after = self._apply(cur, w)
+            steps.append(Step(w, self.unmask(cur), self.unmask(after)))
+            cur = after
+        return steps
+
+    def _apply(self, cur: int, w: Window) -> int:
+        """The set after tilting at w.phi: start-palm states move, the others stay."""
+        rows = self.by_dir[w.direction]
+        sp = self.palm_mask[start_palm(w.direction)]
+        out = cur & ~sp
+        act = next(a for lo, hi, a in rows if lo < w.phi < hi)
+        for bit in range(len(self.states)):
+            if (cur & sp) >> bit & 1:
+                out |= act[bit]
+        return out
