@@ -126,6 +126,9 @@ class SetSearch:
                 if got is None:
                     continue
                 phi, margin = got
+                # never exactly on an inner interval end (a breakpoint of some state)
+                if any(abs(phi - rows[i][1]) < 1e-9 for i in range(j, k)):
+                    phi += 1e-6
                 yield cur, Window(direction, lo, hi, phi, margin)
 
     def search(self, start: frozenset, goal: frozenset) -> list[Step] | None:

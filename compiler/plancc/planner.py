@@ -303,6 +303,15 @@ class Planner:
     def _build_plan(self, res: GoalResult, start: State | None) -> Plan:
         """The (phi, beta) waypoints: loading pose, then per motion a fixed-theta
         squeeze to its opening (the resting palm held horizontal) and the tilt."""
+        if not res.steps:  # already there: hold the start palm level
+            phi = 0.5 * math.pi
+            bm = beta_max(phi) if res.goal.palm == LEFT else -beta_max(phi)
+            return Plan(steps=(PlanStep("MOVE", phi, bm, self.rig.omega_max, 0.0),), load_phi=phi,
+                        load_beta=bm, accel=self.opts.accel, start=start, goal=res.goal,
+                        edge_count=self.geom.n, mu_max=self.mu_max, restitution=self.e,
+                        fingerprint=fingerprint(self.geom, self.rig), margin_min_deg=0.0,
+                        thesis_model=self.opts.model == "thesis",
+                        sliding_transfer=self.rig.sliding_transfer)
         first = res.steps[0].window
         if start is None:
             load = (first.phi, 0.0)  # a symmetric V at the first opening: drop the part in

@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Write the shared test vectors in tests/vectors/ (tests/vectors/README.md).
+
+For each case: compile the plan with the real compiler (`plancc.planner`),
+write NAME.bin, NAME.json (what `plancc show --json` prints) and NAME.csv
+(what `plancc trajectory --rate 50 --csv` prints). Deterministic: the same
+code gives the same bytes, and tests/compiler/test_vectors.py checks that
+the committed files are what this script makes now.
+
+    .venv/bin/python tools/make_vectors.py            # rewrite tests/vectors/
+    .venv/bin/python tools/make_vectors.py --check    # exit 1 if out of date
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "compiler"))
+
+from plancc.cli_plan import show_json  # noqa: E402
+from plancc.partfile import load_part, parse_state  # noqa: E402
+from plancc.planfile import encode_plan, plan_id  # noqa: E402
+from plancc.planner import Planner, PlanOptions  # noqa: E402
+from plancc.rig import THESIS_RIG  # noqa: E402
+from plancc.trajectory import sample  # noqa: E402
+
+RATE = 50.0
+# name: (part file, model, goal, start, modulo symmetry)
+CASES = {
+    "house-homing-a-left": ("parts/house.json", "thesis", "a:left", None, False),
+    "house-known-a-to-e": ("parts/house.json", "robust", "e:left", "a:left", False),
+    "rectangle-homing-a-left": ("parts/rectangle-3x2.json", "robust", "a:left", None, True),
+    "bracket-homing-c-left": ("parts/bracket-L.json", "thesis", "c:left", None, False),
+}
+
+
+def build(name: str):
+    path, model, goal, start, modulo = CASES[name]
+    part = load_part(ROOT / path)
+    opts = PlanOptions.thesis() if model == "thesis" else PlanOptions()
+    opts = replace(opts, modulo_symmetry=modulo)
+    rig = THESIS_RIG.in_units(part.units)
+    p = Planner(part.geometry, rig, part.mu_max if part.mu_max is not None else 0.2,
+                part.restitution if part.restitution is not None else 0.1, opts)
+    g = parse_state(part.geometry, goal, path, "goal")
+    s = None if start is None else parse_state(part.geometry, start, path, "start")
+    res = p.plan(g, s)
+    if not res.reachable:
+        raise SystemExit(f"make_vectors: {name}: no plan: {res.reason}")
+    data = encode_plan(res.plan)
+    from plancc.planfile import decode_plan
+    plan = decode_plan(data, name)
+    doc = show_json(plan, plan_id(data))
+    rows = sample(plan, RATE)
+    csv = "t,phi,beta,psi_left,psi_right\n" + "".join(
+        ",".join(f"{v:.9g}" for v in row) + "\n" for row in rows)
+    return data, json.dumps(doc, indent=1, sort_keys=True) + "\n", csv
+
+
+def write(out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    for name in CASES:
+        data, doc, csv = build(name)
+        (out / f"{name}.bin").write_bytes(data)
+        (out / f"{name}.json").write_text(doc)
+        (out / f"{name}.csv").write_text(csv)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="compare with tests/vectors/ instead of writing")
+    ap.add_argument("--out", default=str(ROOT / "tests/vectors"))
+    args = ap.parse_args()
+    if not args.check:
+        write(Path(args.out))
+        return 0
+    with tempfile.TemporaryDirectory() as tmp:
+        write(Path(tmp))
+        stale = [f.name for f in sorted(Path(tmp).iterdir())
+                 if not (Path(args.out) / f.name).exists()
+                 or (Path(args.out) / f.name).read_bytes() != f.read_bytes()]
+    if stale:
+        print("make_vectors: out of date: " + ", ".join(stale), file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
