@@ -90,18 +90,15 @@ def point_mass_tilt(phi: float, omega: float, q0: float, mu: float, e: float, g:
                     wait: float = 1.0, dt: float = 1e-4) -> SlideResult:
     """Integrate eq. 6.23 for a point mass through a full tilt (thesis §6.2.2).
 
-    The mass starts at rest q0 > 0 out on the horizontal first palm; the cone
+    The mass starts at rest q0 > 0 out on the level first palm; the cone
     turns at |omega| for (pi - phi)/|omega| s, until the second palm is
-    horizontal, then waits `wait` s. Along the first palm (distance q, the
-    palm tipping down towards the hinge by w*t):
-        q'' = q w^2 - g sin(w t) * (-1) ... written for q measured outwards:
-        q'' = q w^2 - g sin(w t) - mu * lam * sgn(q'),  lam = g cos(w t) - 2 q' w
-    with sticking while |q w^2 - g sin(w t)| <= mu * lam. At the hinge the mass
-    meets the second palm at the angle pi - phi: the velocity component along
-    that palm is kept, the normal one is lost to the impact (restitution e
-    bounces it off, and the thesis assumes it stays in contact), and it slides
-    on the second palm, which rises outwards by (pi - phi) - w*t until
-    horizontal. Semi-implicit Euler with step dt.
+    level, then waits `wait` s. With q the distance from the hinge and w =
+    |omega|, on the first palm (tipped down towards the hinge by w*t)
+        q'' = q w^2 - g sin(w t) - mu * lam * sgn(q'),  lam = g cos(w t) + 2 q' w,
+    sticking while |q w^2 - g sin(w t)| <= mu * lam. At the hinge the mass
+    meets the second palm (hinge_transfer_speed) and slides on it, the palm
+    rising outwards by (pi - phi) - w*t until level, Coriolis term reversed.
+    Semi-implicit Euler with step dt (docs/speed-limits.md).
     """
     w = abs(omega)
     t_end = (math.pi - phi) / w

@@ -35,11 +35,11 @@ def house():
     return part_geometry(np.array([(-2, 0), (2, 0), (2, 4), (0, 6), (-2, 4)], float))
 
 
-def time_analyze(geom, repeat):
+def time_analyze(geom, repeat, model):
     runs = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        a = analyze(geom, THESIS_RIG, 0.2)
+        a = analyze(geom, THESIS_RIG, 0.2, model=model)
         json.dumps(analysis_json(a, "bench", "cm", "-"))
         runs.append(time.perf_counter() - t0)
     return min(runs), statistics.median(runs), a
@@ -58,15 +58,23 @@ def time_command(args, repeat):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--max-quasistatic", type=int, default=64,
+                    help="largest N-gon to time with the quasistatic model (the 256-gon takes over 20 min)")
     args = ap.parse_args()
     print(f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
           f"numpy {np.__version__}, {os.cpu_count()} cores")
-    print("| part | hull vertices | transitions | best (ms) | median (ms) |")
-    print("|---|---|---|---|---|")
+    print("| model | part | hull vertices | transitions | best (ms) | median (ms) |")
+    print("|---|---|---|---|---|---|")
     cases = [("house", house())] + [(f"{n}-gon, offset CG", polygon(n)) for n in (4, 16, 64, 256)]
-    for name, g in cases:
-        best, med, a = time_analyze(g, args.repeat)
-        print(f"| {name} | {g.n} | {len(a.transitions)} | {best * 1e3:.1f} | {med * 1e3:.1f} |")
+    for model in ("lemma9", "quasistatic"):
+        for name, g in cases:
+            if model == "quasistatic" and g.n > args.max_quasistatic:
+                print(f"| {model} | {name} | {g.n} | - | not run (--max-quasistatic {args.max_quasistatic}) | |")
+                continue
+            repeat = args.repeat if model == "lemma9" or g.n <= 16 else 1
+            best, med, a = time_analyze(g, repeat, model)
+            print(f"| {model} | {name} | {g.n} | {len(a.transitions)} | {best * 1e3:.1f} | {med * 1e3:.1f} |",
+                  flush=True)
     house_file = os.path.join(os.path.dirname(__file__), "..", "..", "parts", "house.json")
     print(f"\nWhole commands, wall time, best of {args.repeat}:")
     print(f"- `plancc --version` (interpreter only): {time_command(['--version'], args.repeat) * 1e3:.0f} ms")
