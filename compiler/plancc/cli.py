@@ -12,7 +12,7 @@ import math
 import sys
 
 from plancc import __version__
-from plancc.cli_compile import add_compile_parser
+from plancc.cli_compile import add_compile_parser, nonnegative_number
 from plancc.cli_plan import add_show_parser, add_trajectory_parser
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanccError
 
@@ -29,16 +29,6 @@ class _Parser(argparse.ArgumentParser):
         raise ArgumentError("plancc", self.prog, message)
 
 
-def _finite_nonneg(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(x) or x < 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0: {text!r}")
-    return x
-
-
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="plancc", description="Plan compiler for a two-palm parts orienter.")
     p.add_argument("--version", action="version", version=f"plancc {__version__}")
@@ -46,7 +36,7 @@ def _build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser("analyze", help="mechanical analysis of a part (stable edges, friction, tilt transitions)",
                        description="Stable edges, friction, tilt transitions, symmetry and orientability of a part.")
     a.add_argument("part", metavar="PART.json")
-    a.add_argument("--mu-max", type=_finite_nonneg, default=None,
+    a.add_argument("--mu-max", type=nonnegative_number, default=None,
                    help=f"upper bound on the friction coefficient (default: the part's mu_max, else {DEFAULT_MU_MAX})")
     a.add_argument("--rig", metavar="RIG.json", default=None,
                    help="rig parameters (default: the thesis rig, docs/rig-format.md)")

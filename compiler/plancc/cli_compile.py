@@ -18,7 +18,8 @@ class UnreachableGoal(PlanccError):
     exit_code = EXIT_UNREACHABLE
 
 
-def _ratio(text: str) -> float:
+def nonnegative_number(text: str) -> float:
+    """argparse type: a finite number >= 0."""
     try:
         x = float(text)
     except ValueError:
@@ -37,8 +38,8 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
                    help="goal state (default: the part's goal, else the reachable state with the deepest well)")
     c.add_argument("--start", metavar="EDGE:PALM|unknown", default="unknown",
                    help="start state, or 'unknown' (any rest state, as after a drop; the default)")
-    c.add_argument("--mu-max", type=_ratio, default=None, help="friction bound (default: the part's, else 0.2)")
-    c.add_argument("--restitution", type=_ratio, default=None,
+    c.add_argument("--mu-max", type=nonnegative_number, default=None, help="friction bound (default: the part's, else 0.2)")
+    c.add_argument("--restitution", type=nonnegative_number, default=None,
                    help="coefficient of restitution for the speed limits (default: the part's, else 0.1)")
     c.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
     c.add_argument("--model", choices=("robust", "thesis"), default="robust",

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from plancc.geometry import PartGeometry, mirror_edge, mirror_indices, resting_frame
-from plancc.states import LEFT, State
+from plancc.states import LEFT, RIGHT, State
 
 
 def cone_contains(columns: np.ndarray, x: np.ndarray, tol: float = 1e-9) -> bool:
@@ -114,19 +114,26 @@ def beta_interval(geom: PartGeometry, state: State, phi: float) -> BetaInterval 
     edge the interval always contains the baseline (the resting palm
     horizontal: beta = +beta_max on the left palm, -beta_max on the right).
     """
+    g, edge, mirrored = _frame(geom, state)
+    got = _beta_range(resting_frame(g.hull, g.cg, edge), edge, phi, mirrored)
+    if got is None:
+        return None
+    lo, hi, k = got
+    return BetaInterval(phi, lo, hi, int(mirror_indices(geom.n)[k]) if mirrored else k)
+
+
+def _beta_range(r: np.ndarray, edge: int, phi: float, mirrored: bool):
+    """(beta_lo, beta_hi, touching vertex in the frame r) of a state resting
+    on `edge` of the (possibly mirrored) frame r, or None."""
     if not 0.0 < phi < math.pi:
         return None
-    g, edge, mirrored = _frame(geom, state)
-    r = resting_frame(g.hull, g.cg, edge)
     got = _left_tilt_range(r, edge, phi)
     if got is None:
         return None
     d_lo, d_hi, k = got
     bm = beta_max(phi)
     lo, hi = bm - d_hi, bm - d_lo
-    if mirrored:
-        return BetaInterval(phi, -hi, -lo, int(mirror_indices(geom.n)[k]))
-    return BetaInterval(phi, lo, hi, k)
+    return (-hi, -lo, k) if mirrored else (lo, hi, k)
 
 
 @dataclass(frozen=True)
@@ -204,19 +211,12 @@ class ShadowCache:
         n = geom.n
         self.frames = {
             LEFT: [resting_frame(geom.hull, geom.cg, e) for e in range(n)],
-            "right": [resting_frame(self.mirror.hull, self.mirror.cg, mirror_edge(n, e)) for e in range(n)],
+            RIGHT: [resting_frame(self.mirror.hull, self.mirror.cg, mirror_edge(n, e)) for e in range(n)],
         }
 
     def interval(self, state: State, phi: float) -> tuple[float, float] | None:
         """(beta_lo, beta_hi) of beta_interval(geom, state, phi), or None."""
-        if not 0.0 < phi < math.pi:
-            return None
-        r = self.frames[state.palm][state.edge]
-        edge = state.edge if state.palm == LEFT else mirror_edge(self.geom.n, state.edge)
-        got = _left_tilt_range(r, edge, phi)
-        if got is None:
-            return None
-        d_lo, d_hi, _ = got
-        bm = beta_max(phi)
-        lo, hi = bm - d_hi, bm - d_lo
-        return (lo, hi) if state.palm == LEFT else (-hi, -lo)
+        left = state.palm == LEFT
+        edge = state.edge if left else mirror_edge(self.geom.n, state.edge)
+        got = _beta_range(self.frames[state.palm][state.edge], edge, phi, not left)
+        return None if got is None else got[:2]

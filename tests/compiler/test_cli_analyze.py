@@ -99,7 +99,7 @@ def test_output_file(capsys, tmp_path):
     (["analyze", "parts/house.json", "--rig", "missing-rig.json"], "missing-rig.json"),
     (["analyze"], "PART.json"),
     (["frobnicate"], "frobnicate"),
-    (["parts/house.json"], "analyze"),
+    (["missing-part.json", "-o", "x.bin"], "missing-part.json"),
 ])
 def test_bad_arguments_give_one_line_and_exit_2(capsys, monkeypatch, args, needle):
     monkeypatch.chdir(ROOT)
