@@ -159,9 +159,37 @@ class _Output:
         return False
 
 
+def _with_part(plan: Plan, args, doc: dict) -> dict:
+    """Add the expected states and margins (show --part)."""
+    from plancc.explain import expected_states
+    from plancc.partfile import load_part
+    from plancc.rig import THESIS_RIG
+    from plancc.rigfile import load_rig
+
+    part = load_part(args.part)
+    rig = (THESIS_RIG if args.rig is None else load_rig(args.rig)).in_units(part.units)
+    names = part.geometry.edge_names
+    for row, exp in zip(doc["steps"], expected_states(plan, part.geometry, rig, args.plan)):
+        row["expected"] = [s.label(names) if s.edge >= 0 else "?" for s in exp["states"]]
+        row["margin_deg"] = exp["margin_deg"]
+    doc["part"] = part.name
+    return doc
+
+
 def _cmd_show(args) -> int:
     plan, pid = _load(args.plan)
-    text = json.dumps(show_json(plan, pid), indent=1) + "\n" if args.json else show_text(plan, pid)
+    doc = show_json(plan, pid)
+    if getattr(args, "part", None):
+        doc = _with_part(plan, args, doc)
+    if args.json:
+        text = json.dumps(doc, indent=1) + "\n"
+    else:
+        text = show_text(plan, pid)
+        if "part" in doc:
+            text += f"\nexpected states after each step (part {doc['part']}; margin: to the nearest opening where one of the moving states would end elsewhere):\n"
+            for r in doc["steps"]:
+                m = "" if r["margin_deg"] is None else f"  margin {r['margin_deg']:.1f} deg"
+                text += f"{r['step']:>4} {r['kind']:<18} -> {{{', '.join(r['expected'])}}}{m}\n"
     with _Output(getattr(args, "output", None)) as out:
         out.write(text)
     return 0
@@ -217,6 +245,9 @@ def add_show_parser(subparsers):
     p.add_argument("plan", metavar="PLAN.bin")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("-o", "--output", metavar="FILE", default=None, help="write to FILE instead of stdout")
+    p.add_argument("--part", metavar="PART.json", default=None,
+                   help="the part the plan was made for: adds the expected states and margins")
+    p.add_argument("--rig", metavar="RIG.json", default=None, help="with --part: the rig (default: the thesis rig)")
     p.set_defaults(run=_cmd_show)
     return p
 

@@ -277,3 +277,25 @@ def test_cli_all_goals_report(tmp_path, capsys):
             assert g["plan_bytes"] <= 448 and g["cycle_time_s"] > 0 and g["margin_min_deg"] > 0
         else:
             assert g["reason"]
+
+
+@pytest.mark.parametrize("vector, part", [("house-homing-a-left", "house"),
+                                          ("bracket-homing-c-left", "bracket-L"),
+                                          ("rectangle-homing-a-left", "rectangle-3x2")])
+def test_show_with_part_expects_the_goal(vector, part, capsys):
+    assert main(["show", str(ROOT / f"tests/vectors/{vector}.bin"), "--part",
+                 str(ROOT / f"parts/{part}.json"), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    goal = doc["goal"]
+    last = doc["steps"][-1]["expected"]
+    names = load_part(ROOT / f"parts/{part}.json").geometry.edge_names
+    goal_label = f"{names[int(goal.split(':')[0])]}:{goal.split(':')[1]}"
+    assert goal_label in last and "?" not in last
+    assert len(last) == (2 if part == "rectangle-3x2" else 1)  # modulo symmetry for the rectangle
+    assert all(r["margin_deg"] is None or r["margin_deg"] > 0 for r in doc["steps"])
+
+
+def test_show_with_the_wrong_part_exits_2(capsys):
+    code = main(["show", str(ROOT / "tests/vectors/house-homing-a-left.bin"), "--part",
+                 str(ROOT / "parts/triangle.json")])
+    assert code == 2 and "another part or rig" in capsys.readouterr().err
