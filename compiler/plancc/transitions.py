@@ -132,10 +132,22 @@ MODELS = ("quasistatic", "lemma9")
 QUASISTATIC_FLOOR = math.radians(5.0)
 
 
+def all_breakpoints(geom: PartGeometry, mirror: PartGeometry | None = None) -> list[float]:
+    """Every Lemma-9 breakpoint of every edge on either palm (sorted)."""
+    mirror = geom.mirrored() if mirror is None else mirror
+    out = set()
+    for g in (geom, mirror):
+        for e in range(geom.n):
+            phis = critical_openings(g, e)
+            out.update(float(x) for x in phis[~np.isnan(phis)])
+    return sorted(out)
+
+
 def tilt_bands(geom: PartGeometry, state: State, model: str = "quasistatic",
                phi_range: tuple[float, float] = (0.0, math.pi),
                tilter: Tilter | None = None, _mirror: PartGeometry | None = None,
-               _targets: tuple[np.ndarray, np.ndarray] | None = None) -> list[Band]:
+               _targets: tuple[np.ndarray, np.ndarray] | None = None,
+               _anchors: list[float] | None = None) -> list[Band]:
     """The bands of a tilt from rest state `state` in the given transition
     model, from phi = pi down. For "quasistatic", the outcome over
     phi_range (above QUASISTATIC_FLOOR) is the exact one of plancc.tilting,
@@ -153,7 +165,8 @@ def tilt_bands(geom: PartGeometry, state: State, model: str = "quasistatic",
               if min(b.phi_hi, hi_q) - max(b.phi_lo, lo_q) > ANGLE_TOL]
     out: list[Band] = []
     to_palm = other_palm(state.palm)
-    for lo, hi, r in refine_bands(tilter, state, sorted(inside)):
+    anchors = all_breakpoints(geom, _mirror) if _anchors is None else _anchors
+    for lo, hi, r in refine_bands(tilter, state, sorted(inside), anchors):
         landing = next((s.edge for s in r.path if s.palm == to_palm), r.state.edge)
         out.append(Band(state, lo, hi, landing, r.state, r.sliding))
     # Lemma 9 outside the evaluated range
@@ -212,9 +225,10 @@ def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule,
     mirror = geom.mirrored()
     targets = (roll_targets(geom), roll_targets(mirror))
     tilter = Tilter(geom) if model == "quasistatic" else None
+    anchors = all_breakpoints(geom, mirror) if model == "quasistatic" else None
     out = []
     for s in rest_states(geom):
-        for b in tilt_bands(geom, s, model, (phi_lo_rig, phi_hi_rig), tilter, mirror, targets):
+        for b in tilt_bands(geom, s, model, (phi_lo_rig, phi_hi_rig), tilter, mirror, targets, anchors):
             if b.sliding and not rig.sliding_transfer:
                 continue
             lo, hi = max(b.phi_lo, phi_lo_rig), min(b.phi_hi, phi_hi_rig)
