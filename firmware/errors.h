@@ -1,0 +1,66 @@
+/* Every error code of the firmware, in one list (architecture.md: "C returns
+ * error codes listed in one header and shown on the console"). The console
+ * prints them as `error:<code> <text>`; the upload protocol carries the code
+ * in its reply frames; compiler/plancc/flash.py has the same table (a test
+ * checks that they agree). Codes are stable: add new ones, never renumber. */
+#ifndef FW_ERRORS_H
+#define FW_ERRORS_H
+
+#include <stdint.h>
+
+#define FW_ERROR_LIST(X)                                                       \
+    X(E_OK, 0, "ok")                                                           \
+    /* console */                                                              \
+    X(E_UNKNOWN_COMMAND, 1, "unknown command")                                 \
+    X(E_BAD_ARGUMENT, 2, "bad argument")                                       \
+    X(E_LINE_TOO_LONG, 3, "line too long")                                     \
+    X(E_RX_OVERFLOW, 4, "receive buffer overflow, bytes lost")                 \
+    X(E_BUSY, 5, "busy: stop or wait for the motion to end")                   \
+    X(E_SOFT_LIMIT, 6, "outside the soft limits")                              \
+    X(E_NO_PLAN, 7, "no plan stored")                                          \
+    X(E_BAD_CALIBRATION, 8, "calibration would be unusable")                   \
+    X(E_STORAGE, 9, "storage write failed")                                    \
+    X(E_POSE_UNKNOWN, 10, "palm pose unknown: use home")                       \
+    X(E_NOT_HELD, 11, "not in hold")                                           \
+    /* plan format (docs/plan-format.md, "Errors") */                          \
+    X(E_PLAN_SIZE, 20, "plan: length outside 36..448 or not 32+8n")            \
+    X(E_PLAN_MAGIC, 21, "plan: bad magic")                                     \
+    X(E_PLAN_VERSION, 22, "plan: unknown version")                             \
+    X(E_PLAN_STEP_COUNT, 23, "plan: step count 0, over 52 or not matching")    \
+    X(E_PLAN_CRC, 24, "plan: bad CRC")                                         \
+    X(E_PLAN_RESERVED, 25, "plan: reserved bits or bytes not zero")            \
+    X(E_PLAN_EDGES, 26, "plan: edge count outside 3..127")                     \
+    X(E_PLAN_STATE, 27, "plan: state byte out of range")                       \
+    X(E_PLAN_KIND, 28, "plan: unknown step kind")                              \
+    X(E_PLAN_ZERO_RATE, 29, "plan: accel or omega is 0")                       \
+    X(E_PLAN_CONE, 30, "plan: point outside the cone's range")                 \
+    X(E_PLAN_STEP_SHAPE, 31, "plan: step end point does not fit its kind")     \
+    /* plan against this firmware's settings */                               \
+    X(E_PLAN_PHI_MIN, 40, "plan: phi below phi_min")                           \
+    X(E_PLAN_PALM_RANGE, 41, "plan: palm angle outside its servo range")       \
+    X(E_PLAN_SPEED, 42, "plan: omega above the firmware's top speed")          \
+    X(E_PLAN_ACCEL, 43, "plan: accel above the firmware's accel_max")          \
+    X(E_PLAN_DURATION, 44, "plan: a step lasts longer than 30 minutes")        \
+    /* upload protocol (docs/protocol.md) */                                   \
+    X(E_UP_SEQUENCE, 50, "upload: frame out of sequence")                      \
+    X(E_UP_FRAME, 51, "upload: corrupt frame")                                 \
+    X(E_UP_NOT_BEGUN, 52, "upload: no BEGIN frame yet")                        \
+    X(E_UP_OFFSET, 53, "upload: data offset or length wrong")                  \
+    X(E_UP_INCOMPLETE, 54, "upload: END before all bytes arrived")             \
+    X(E_UP_ID, 55, "upload: plan id differs from BEGIN")                       \
+    X(E_UP_VERIFY, 56, "upload: storage read-back differs")                    \
+    X(E_UP_TYPE, 57, "upload: unknown frame type")                             \
+    X(E_UP_TIMEOUT, 58, "upload: timeout, upload abandoned")
+
+enum fw_error {
+#define FW_ERR_ENUM(name, code, text) name = code,
+    FW_ERROR_LIST(FW_ERR_ENUM)
+#undef FW_ERR_ENUM
+    E__END
+};
+
+/* Text of an error code, a string in ROM (FW_ROM); "unknown error" for codes
+ * not in the list. */
+const char *fw_error_text(uint8_t code);
+
+#endif

@@ -1,0 +1,214 @@
+/* The core's entry points: init, receive, poll, tick (fw.h). */
+#include "fw.h"
+#include "errors.h"
+#include "fw_port.h"
+#include "hal.h"
+#include "kin.h"
+
+#define DEFAULT_HOME_PHI 15708 /* 90 deg, beta 0: palms at 135 and 45 deg */
+
+void fw_reload_plan(struct fw *fw)
+{
+    while (fw->st.active != ST_NONE) {
+        struct plan_src src;
+        src.ram = 0;
+        src.base = store_slot_base(fw->st.active);
+        src.len = fw->st.len[fw->st.active];
+        if (plan_decode(&src, &fw->plan) == E_OK)
+            return;
+        store_drop_slot(&fw->st, fw->st.active);
+    }
+}
+
+void fw_home_pose(const struct fw *fw, int32_t *phi, int32_t *beta)
+{
+    *phi = DEFAULT_HOME_PHI;
+    *beta = 0;
+    if (fw->st.active != ST_NONE) {
+        int32_t p = fw->plan.load_phi, b = fw->plan.load_beta;
+        if (kin_in_cone(p, b) && kin_palm_in_range(&fw->set.cal[HAL_PWM_LEFT], kin_psi2_left(p, b)) &&
+            kin_palm_in_range(&fw->set.cal[HAL_PWM_RIGHT], kin_psi2_right(p, b))) {
+            *phi = p;
+            *beta = b;
+        }
+    }
+}
+
+void fw_init(struct fw *fw)
+{
+    uint8_t *p = (uint8_t *)fw;
+    uint16_t i;
+    int32_t phi, beta;
+    for (i = 0; i < sizeof *fw; i++)
+        p[i] = 0;
+    store_init(&fw->st);
+    store_load_settings(&fw->st, &fw->set);
+    exec_init(&fw->ex, fw->set.tick_hz);
+    hal_tick_set_rate(fw->set.tick_hz);
+    fw_reload_plan(fw);
+    fw_home_pose(fw, &phi, &beta);
+    exec_jump(&fw->ex, phi, beta, &fw->set);
+    console_banner(fw);
+}
+
+void fw_rx_byte(struct fw *fw, uint8_t byte)
+{
+    struct rx_ring *r = &fw->rx;
+    uint8_t next;
+    if (!r->binary) {
+        switch (byte) {
+        case RT_CHAR_STATUS:
+            r->rt_status = 1;
+            return;
+        case RT_CHAR_HOLD:
+            r->rt_hold = 1;
+            return;
+        case RT_CHAR_RESUME:
+            r->rt_resume = 1;
+            return;
+        case RT_CHAR_STOP:
+            r->rt_stop = 1;
+            return;
+        default:
+            break;
+        }
+    }
+    next = (uint8_t)((r->head + 1u) & (FW_RX_SIZE - 1u));
+    if (next == r->tail) {
+        if (r->lost != 255u)
+            r->lost++;
+        return;
+    }
+    r->buf[r->head] = byte;
+    r->head = next;
+}
+
+static void console_byte(struct fw *fw, uint8_t c)
+{
+    struct console *con = &fw->con;
+    if (c == '\r' || c == '\n') {
+        if (c == '\n' && con->last_cr) {
+            con->last_cr = 0;
+            return; /* CR LF is one line end */
+        }
+        con->last_cr = c == '\r';
+        if (con->line_err != E_OK) {
+            out_error(&fw->out, con->line_err);
+        } else {
+            con->line[con->len] = '\0';
+            console_line(fw, con->line);
+        }
+        con->len = 0;
+        con->line_err = E_OK;
+        return;
+    }
+    con->last_cr = 0;
+    if (con->line_err != E_OK)
+        return; /* the rest of a bad line, up to its end */
+    if (con->len >= FW_LINE_MAX - 1u) {
+        con->line_err = E_LINE_TOO_LONG;
+        return;
+    }
+    con->line[con->len++] = (char)c;
+}
+
+static void report_events(struct fw *fw)
+{
+    struct exec *ex = &fw->ex;
+    struct out *o = &fw->out;
+    uint8_t ev = ex->events;
+    uint8_t i;
+    if (!(ev & (EXEC_EV_RUN_START | EXEC_EV_RUN_DONE))) {
+        ex->events = 0;
+        return;
+    }
+    ex->events = 0;
+    /* in time order: a run that ended before the next one started */
+    for (i = 0; i < 2u; i++) {
+        uint8_t which = i == 0u ? EXEC_EV_RUN_DONE : EXEC_EV_RUN_START;
+        if (!(ev & which))
+            continue;
+        out_rom(o, which == EXEC_EV_RUN_DONE ? FW_STR("[run done plan:") : FW_STR("[run start plan:"));
+        out_hex(o, ex->plan_id, 8);
+        out_rom(o, FW_STR(" run:"));
+        out_u32(o, which == EXEC_EV_RUN_DONE && (ev & EXEC_EV_RUN_START) ? (uint32_t)ex->ev_run - 1u : ex->ev_run);
+        out_rom(o, FW_STR(" t_ms:"));
+        if (which == EXEC_EV_RUN_DONE) {
+            out_u32(o, ex->ev_done_ms);
+            out_char(o, '.');
+            out_char(o, (char)('0' + ex->ev_done_us / 100u));
+            out_char(o, (char)('0' + (ex->ev_done_us / 10u) % 10u));
+            out_char(o, (char)('0' + ex->ev_done_us % 10u));
+        } else {
+            out_u32(o, ex->ev_start_ms);
+            out_char(o, '.');
+            out_char(o, (char)('0' + ex->ev_start_us / 100u));
+            out_char(o, (char)('0' + (ex->ev_start_us / 10u) % 10u));
+            out_char(o, (char)('0' + ex->ev_start_us % 10u));
+        }
+        out_char(o, ']');
+        out_nl(o);
+    }
+}
+
+void fw_poll(struct fw *fw)
+{
+    struct rx_ring *r = &fw->rx;
+    hal_watchdog_kick();
+    if (r->rt_stop) {
+        r->rt_stop = 0;
+        r->rt_hold = 0;
+        exec_stop(&fw->ex);
+        r->tail = r->head; /* a reset discards pending input */
+        fw->con.len = 0;
+        fw->con.line_err = E_OK;
+        fw->con.last_cr = 0;
+        console_banner(fw);
+    }
+    if (r->rt_hold) {
+        r->rt_hold = 0;
+        exec_hold(&fw->ex);
+    }
+    if (r->rt_resume) {
+        r->rt_resume = 0;
+        exec_resume(&fw->ex);
+    }
+    if (r->rt_status) {
+        r->rt_status = 0;
+        console_status(fw);
+    }
+    if (fw->ex.events)
+        report_events(fw);
+    if (r->binary)
+        upload_check_timeout(fw);
+    while (r->tail != r->head) {
+        uint8_t c;
+        if (r->lost != r->lost_seen) {
+            /* bytes were lost ahead of the ones still in the ring */
+            r->lost_seen = r->lost;
+            if (!r->binary)
+                fw->con.line_err = E_RX_OVERFLOW;
+        }
+        c = r->buf[r->tail];
+        r->tail = (uint8_t)((r->tail + 1u) & (FW_RX_SIZE - 1u));
+        if (r->binary)
+            upload_byte(fw, c);
+        else
+            console_byte(fw, c);
+    }
+    if (r->lost != r->lost_seen) {
+        r->lost_seen = r->lost;
+        if (!r->binary)
+            fw->con.line_err = E_RX_OVERFLOW;
+    }
+}
+
+void fw_tick(struct fw *fw) { exec_tick(&fw->ex, &fw->set); }
+
+uint8_t fw_busy(const struct fw *fw) { return exec_busy(&fw->ex); }
+
+uint8_t fw_rx_room(const struct fw *fw)
+{
+    uint8_t t = fw->rx.tail, h = fw->rx.head;
+    return (uint8_t)((uint8_t)(t - h - 1) & (uint8_t)(FW_RX_SIZE - 1u));
+}

@@ -1,0 +1,101 @@
+/* The firmware core as a whole: one struct holding each module's state,
+ * and the three entry points a board calls. A board's main is:
+ *
+ *     static struct fw fw;
+ *     ... set up hardware, start the watchdog ...
+ *     fw_init(&fw);                      // loads settings and plan, prints the banner
+ *     receive interrupt:  fw_rx_byte(&fw, UDR0);
+ *     main loop:          fw_poll(&fw); if (tick due) fw_tick(&fw);
+ */
+#ifndef FW_FW_H
+#define FW_FW_H
+
+#include <stdint.h>
+#include "exec.h"
+#include "frame.h"
+#include "out.h"
+#include "plan.h"
+#include "settings.h"
+#include "store.h"
+
+#define FW_VERSION "0.1.0"
+
+#define FW_RX_SIZE 64u    /* receive ring, a power of two */
+#define FW_LINE_MAX 64u   /* longest console line, with its terminator */
+
+/* real-time characters caught by fw_rx_byte in console mode */
+#define RT_CHAR_STATUS '?'
+#define RT_CHAR_HOLD '!'
+#define RT_CHAR_RESUME '~'
+#define RT_CHAR_STOP 0x18u /* Ctrl-X */
+
+#define UP_TIMEOUT_MS 3000u  /* upload mode ends after this long without a valid frame */
+#define UP_DATA_MAX 48u      /* plan bytes per DATA frame */
+
+struct rx_ring {
+    volatile uint8_t buf[FW_RX_SIZE];
+    volatile uint8_t head, tail;
+    volatile uint8_t lost;     /* bytes dropped because the ring was full (counted by fw_rx_byte) */
+    uint8_t lost_seen;         /* ... of which fw_poll has reported */
+    volatile uint8_t rt_status, rt_hold, rt_resume, rt_stop; /* real-time requests, one byte each
+                                                                 so the interrupt never races a clear */
+    volatile uint8_t binary;   /* upload mode: no real-time characters */
+};
+
+struct console {
+    char line[FW_LINE_MAX];
+    uint8_t len;
+    uint8_t line_err;   /* E_LINE_TOO_LONG / E_RX_OVERFLOW for the line being received */
+    uint8_t last_cr;    /* the previous byte ended a line with CR */
+};
+
+struct upload {
+    struct frame_rx rx;
+    uint8_t begun;
+    uint8_t expect_seq;
+    uint8_t slot;
+    uint16_t total;
+    uint16_t received;
+    uint32_t id;
+    uint8_t have_reply;
+    uint8_t reply_seq;
+    uint8_t reply[7];   /* kind, code, id u32, spare */
+    uint32_t last_ms;   /* time of the last valid frame */
+};
+
+struct fw {
+    struct settings set;
+    struct store st;
+    struct exec ex;
+    struct rx_ring rx;
+    struct console con;
+    struct upload up;
+    struct out out;
+    struct plan_hdr plan;  /* the active plan (valid when st.active != ST_NONE) */
+};
+
+/* Load settings and plan, put the palms at the home pose, start the tick. */
+void fw_init(struct fw *fw);
+/* One received byte; safe to call from the receive interrupt. */
+void fw_rx_byte(struct fw *fw, uint8_t byte);
+/* Handle received bytes, real-time requests and events; call often. */
+void fw_poll(struct fw *fw);
+/* The periodic tick (hal_tick_set_rate). */
+void fw_tick(struct fw *fw);
+/* Is something moving (the host board runs ticks back to back then)? */
+uint8_t fw_busy(const struct fw *fw);
+/* Free bytes in the receive ring, for boards with flow control (USB, a
+ * pseudo-terminal): they may hold bytes back instead of overrunning it. */
+uint8_t fw_rx_room(const struct fw *fw);
+
+/* internal, between fw.c, console.c and upload.c */
+void console_line(struct fw *fw, char *line);
+void console_status(struct fw *fw);
+void console_banner(struct fw *fw);
+void upload_begin_mode(struct fw *fw);
+void upload_byte(struct fw *fw, uint8_t byte);
+void upload_check_timeout(struct fw *fw);
+void fw_reload_plan(struct fw *fw);
+void fw_home_pose(const struct fw *fw, int32_t *phi, int32_t *beta);
+
+#endif

@@ -1,0 +1,133 @@
+#include "motion.h"
+#include "fw_port.h"
+
+uint32_t seg_length2(int32_t dphi, int32_t dbeta)
+{
+    int32_t l = fw_abs32(dphi + 2 * dbeta);
+    int32_t r = fw_abs32(-dphi + 2 * dbeta);
+    return (uint32_t)(l > r ? l : r);
+}
+
+uint32_t isqrt64(uint64_t x)
+{
+    uint64_t r = 0, bit = (uint64_t)1 << 62;
+    uint64_t rem = x;
+    while (bit > rem)
+        bit >>= 2;
+    while (bit != 0) {
+        if (rem >= r + bit) {
+            rem -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+        bit >>= 2;
+    }
+    /* r = floor(sqrt(x)); round to nearest: x - r^2 > r means sqrt(x) > r + 1/2 */
+    if (rem > r)
+        r++;
+    return (uint32_t)r;
+}
+
+uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
+                  uint16_t omega, uint16_t accel)
+{
+    /* Work in 0.5e-4 rad: a palm speed of 1e-3 rad/s is 20 of those per s. */
+    uint64_t d = seg_length2(phi1 - phi0, beta1 - beta0);
+    uint64_t v = (uint64_t)omega * 20u, a = (uint64_t)accel * 20u;
+    g->phi0 = phi0;
+    g->beta0 = beta0;
+    g->dphi = phi1 - phi0;
+    g->dbeta = beta1 - beta0;
+    if (d == 0u || v == 0u || a == 0u) {
+        g->t_a = g->t_c = g->t_total = 0;
+        g->u_a = Q16_ONE / 2u;
+        return 0;
+    }
+    if (d * a >= v * v) {
+        /* trapezoid: ramp v/a, cruise; T = D/v + v/a */
+        uint64_t ta = ((uint64_t)omega * 1000000u + accel / 2u) / accel;
+        uint64_t tt = ((d * a + v * v) * 1000000u + (v * a) / 2u) / (v * a);
+        if (tt > SEG_MAX_US)
+            return 1;
+        if (tt < 2u * ta)
+            tt = 2u * ta;
+        g->t_a = (uint32_t)ta;
+        g->t_total = (uint32_t)tt;
+        g->t_c = (uint32_t)(tt - 2u * ta);
+        /* u_a = (v^2 / 2a) / D */
+        g->u_a = (uint32_t)((v * v * Q16_ONE + a * d) / (2u * a * d));
+        if (g->u_a > Q16_ONE / 2u)
+            g->u_a = Q16_ONE / 2u;
+    } else {
+        /* triangle: ramp sqrt(D/a), T = 2 sqrt(D/a) */
+        uint64_t ta = isqrt64((d * UINT64_C(1000000000000) + a / 2u) / a);
+        if (2u * ta > SEG_MAX_US)
+            return 1;
+        g->t_a = (uint32_t)ta;
+        g->t_c = 0;
+        g->t_total = (uint32_t)(2u * ta);
+        g->u_a = Q16_ONE / 2u;
+    }
+    return 0;
+}
+
+uint32_t frac_q16(uint32_t num, uint32_t den)
+{
+    uint32_t q = 0;
+    uint8_t i;
+    if (den == 0u || num >= den)
+        return Q16_ONE;
+    for (i = 0; i < 16u; i++) {
+        num <<= 1;
+        q <<= 1;
+        if (num >= den) {
+            num -= den;
+            q |= 1u;
+        }
+    }
+    return q;
+}
+
+/* u_a * rho^2 in Q16 for a ramp fraction rho (Q16). */
+static uint32_t ramp_part(uint32_t u_a, uint32_t rho)
+{
+    uint32_t rho2;
+    if (rho > 65535u)
+        rho = 65535u;
+    rho2 = (rho * rho) >> 16;
+    return (u_a * rho2 + 32768u) >> 16;
+}
+
+uint32_t seg_fraction(const struct seg *g, uint32_t t)
+{
+    if (t >= g->t_total)
+        return Q16_ONE;
+    if (t < g->t_a)
+        return ramp_part(g->u_a, frac_q16(t, g->t_a));
+    if (t < g->t_a + g->t_c) {
+        uint32_t f = frac_q16(t - g->t_a, g->t_c);
+        return g->u_a + (((Q16_ONE - 2u * g->u_a) * f + 32768u) >> 16);
+    }
+    return Q16_ONE - ramp_part(g->u_a, frac_q16(g->t_total - t, g->t_a));
+}
+
+/* d * u / 65536 rounded, for |d| < 65536 and u <= 65536: m * u < 2^32. */
+static int32_t scale_q16(int32_t d, uint32_t u)
+{
+    uint32_t m = (uint32_t)fw_abs32(d);
+    uint32_t r = (m * u + 32768u) >> 16;
+    return d < 0 ? -(int32_t)r : (int32_t)r;
+}
+
+void seg_point(const struct seg *g, uint32_t t, int32_t *phi, int32_t *beta)
+{
+    uint32_t u = seg_fraction(g, t);
+    if (u >= Q16_ONE) {
+        *phi = g->phi0 + g->dphi;
+        *beta = g->beta0 + g->dbeta;
+        return;
+    }
+    *phi = g->phi0 + scale_q16(g->dphi, u);
+    *beta = g->beta0 + scale_q16(g->dbeta, u);
+}

@@ -1,0 +1,110 @@
+#include "out.h"
+#include "errors.h"
+#include "fw_port.h"
+#include "hal.h"
+
+void out_flush(struct out *o)
+{
+    if (o->n) {
+        hal_serial_write(o->buf, o->n);
+        o->n = 0;
+    }
+}
+
+void out_char(struct out *o, char c)
+{
+    if (o->n >= OUT_BUF_SIZE)
+        out_flush(o);
+    o->buf[o->n++] = (uint8_t)c;
+}
+
+void out_rom(struct out *o, const char *rom)
+{
+    uint8_t c;
+    while ((c = fw_rom_byte(rom)) != 0u) {
+        out_char(o, (char)c);
+        rom++;
+    }
+}
+
+void out_ram(struct out *o, const char *s)
+{
+    while (*s)
+        out_char(o, *s++);
+}
+
+void out_u32(struct out *o, uint32_t v)
+{
+    char d[10];
+    uint8_t n = 0;
+    do {
+        d[n++] = (char)('0' + (v % 10u));
+        v /= 10u;
+    } while (v);
+    while (n)
+        out_char(o, d[--n]);
+}
+
+void out_i32(struct out *o, int32_t v)
+{
+    if (v < 0) {
+        out_char(o, '-');
+        out_u32(o, (uint32_t)0 - (uint32_t)v);
+    } else {
+        out_u32(o, (uint32_t)v);
+    }
+}
+
+void out_fixed(struct out *o, int32_t v, uint8_t decimals)
+{
+    uint32_t m, p = 1;
+    uint8_t i;
+    for (i = 0; i < decimals; i++)
+        p *= 10u;
+    if (v < 0) {
+        out_char(o, '-');
+        m = (uint32_t)0 - (uint32_t)v;
+    } else {
+        m = (uint32_t)v;
+    }
+    out_u32(o, m / p);
+    if (decimals) {
+        uint32_t f = m % p;
+        out_char(o, '.');
+        while (p > 1u) {
+            p /= 10u;
+            out_char(o, (char)('0' + (f / p) % 10u));
+        }
+    }
+}
+
+void out_hex(struct out *o, uint32_t v, uint8_t digits)
+{
+    while (digits) {
+        uint8_t nib = (uint8_t)((v >> (4u * (digits - 1u))) & 0x0Fu);
+        out_char(o, (char)(nib < 10u ? (uint8_t)('0' + nib) : (uint8_t)('A' - 10 + nib)));
+        digits--;
+    }
+}
+
+void out_nl(struct out *o)
+{
+    out_char(o, '\r');
+    out_char(o, '\n');
+    out_flush(o);
+}
+
+void out_error(struct out *o, uint8_t code)
+{
+    out_rom(o, FW_STR("error:"));
+    out_u32(o, code);
+    out_char(o, ' ');
+    out_rom(o, fw_error_text(code));
+    out_nl(o);
+}
+
+void out_ok(struct out *o)
+{
+    out_rom(o, FW_STR("ok"));
+    out_nl(o);
+}

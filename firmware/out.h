@@ -1,0 +1,29 @@
+/* Text output of the console: a small buffer in front of hal_serial_write
+ * and number formatting without printf (no floating point, small code). */
+#ifndef FW_OUT_H
+#define FW_OUT_H
+
+#include <stdint.h>
+
+#define OUT_BUF_SIZE 32u
+
+struct out {
+    uint8_t buf[OUT_BUF_SIZE];
+    uint8_t n;
+};
+
+void out_flush(struct out *o);
+void out_char(struct out *o, char c);
+void out_rom(struct out *o, const char *rom); /* a FW_ROM / FW_STR string */
+void out_ram(struct out *o, const char *s);
+void out_u32(struct out *o, uint32_t v);
+void out_i32(struct out *o, int32_t v);
+/* v / 10^decimals with exactly `decimals` digits after the point. */
+void out_fixed(struct out *o, int32_t v, uint8_t decimals);
+void out_hex(struct out *o, uint32_t v, uint8_t digits);
+void out_nl(struct out *o); /* "\r\n" and flush */
+/* "error:<code> <text>\r\n" */
+void out_error(struct out *o, uint8_t code);
+void out_ok(struct out *o);
+
+#endif

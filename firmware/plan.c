@@ -1,0 +1,187 @@
+#include "plan.h"
+#include "crc.h"
+#include "errors.h"
+#include "fw_port.h"
+#include "hal.h"
+#include "kin.h"
+#include "motion.h"
+
+uint8_t plan_src_byte(const struct plan_src *src, uint16_t off)
+{
+    if (src->ram)
+        return src->ram[off];
+    return hal_storage_read((uint16_t)(src->base + off));
+}
+
+static void read_bytes(const struct plan_src *src, uint16_t off, uint8_t *buf, uint8_t n)
+{
+    uint8_t i;
+    for (i = 0; i < n; i++)
+        buf[i] = plan_src_byte(src, (uint16_t)(off + i));
+}
+
+void plan_read_step(const struct plan_src *src, uint8_t index, struct plan_step *st)
+{
+    uint8_t b[PLAN_STEP_SIZE];
+    read_bytes(src, (uint16_t)(PLAN_HDR_SIZE + (uint16_t)index * PLAN_STEP_SIZE), b, PLAN_STEP_SIZE);
+    st->kind = b[0];
+    st->dwell = b[1];
+    st->phi = fw_get_u16(b + 2);
+    st->beta = fw_get_i16(b + 4);
+    st->omega = fw_get_u16(b + 6);
+}
+
+/* Does the step from (phi0, beta0) to its end point fit its kind? */
+static uint8_t step_shape_ok(const struct plan_step *st, int32_t phi0, int32_t beta0)
+{
+    int32_t phi = st->phi, beta = st->beta;
+    int32_t dphi = phi - phi0, dbeta = beta - beta0;
+    switch (st->kind) {
+    case STEP_TILT_CW: /* ends with the right palm horizontal: beta = -round(beta_max) */
+        return dphi == 0 && fw_abs32(beta + plan_beta_max_rounded(phi)) <= 1;
+    case STEP_TILT_CCW: /* ends with the left palm horizontal */
+        return dphi == 0 && fw_abs32(beta - plan_beta_max_rounded(phi)) <= 1;
+    case STEP_SQUEEZE_HOLD_LEFT: /* psi_L constant: dbeta = -dphi/2, within two units */
+        return fw_abs32(2 * dbeta + dphi) <= 4;
+    case STEP_SQUEEZE_HOLD_RIGHT: /* psi_R constant: dbeta = +dphi/2 */
+        return fw_abs32(2 * dbeta - dphi) <= 4;
+    case STEP_MOVE:
+        return 1;
+    default:
+        return 0;
+    }
+}
+
+uint8_t plan_decode(const struct plan_src *src, struct plan_hdr *h)
+{
+    uint8_t b[PLAN_HDR_SIZE];
+    uint16_t len = src->len, i;
+    uint32_t crc = CRC32_INIT;
+    uint8_t states;
+    int32_t phi0, beta0;
+
+    if (len < PLAN_MIN_SIZE || len > PLAN_MAX_SIZE)
+        return E_PLAN_SIZE;
+    read_bytes(src, 0, b, PLAN_HDR_SIZE);
+    if (b[0] != 'P' || b[1] != 'A' || b[2] != 'L' || b[3] != 'M')
+        return E_PLAN_MAGIC;
+    if (b[4] != PLAN_VERSION)
+        return E_PLAN_VERSION;
+    h->flags = b[5];
+    h->step_count = b[6];
+    if (h->step_count == 0u || h->step_count > PLAN_MAX_STEPS ||
+        len != (uint16_t)(32u + (uint16_t)h->step_count * PLAN_STEP_SIZE))
+        return E_PLAN_STEP_COUNT;
+    for (i = 0; i < (uint16_t)(len - 4u); i++)
+        crc = crc32_update(crc, plan_src_byte(src, i));
+    {
+        uint8_t c[4];
+        read_bytes(src, (uint16_t)(len - 4u), c, 4);
+        h->id = fw_get_u32(c);
+    }
+    if (~crc != h->id)
+        return E_PLAN_CRC;
+    if ((h->flags & 0xF8u) != 0u || b[26] != 0u || b[27] != 0u)
+        return E_PLAN_RESERVED;
+    h->start = b[7];
+    h->goal = b[8];
+    h->edge_count = b[9];
+    if (h->edge_count < 3u || h->edge_count > 127u)
+        return E_PLAN_EDGES;
+    states = (uint8_t)(2u * h->edge_count);
+    if (h->flags & PLAN_FLAG_UNKNOWN_START) {
+        if (h->start != PLAN_STATE_UNKNOWN)
+            return E_PLAN_STATE;
+    } else if (h->start >= states) {
+        return E_PLAN_STATE;
+    }
+    if (h->goal >= states)
+        return E_PLAN_STATE;
+    h->mu_max = fw_get_u16(b + 10);
+    h->restitution = fw_get_u16(b + 12);
+    h->load_phi = fw_get_u16(b + 14);
+    h->load_beta = fw_get_i16(b + 16);
+    h->accel = fw_get_u16(b + 18);
+    h->fingerprint = fw_get_u32(b + 20);
+    h->margin_min = fw_get_u16(b + 24);
+    if (h->accel == 0u)
+        return E_PLAN_ZERO_RATE;
+    phi0 = h->load_phi;
+    beta0 = h->load_beta;
+    if (!kin_in_cone(phi0, beta0))
+        return E_PLAN_CONE;
+    for (i = 0; i < h->step_count; i++) {
+        struct plan_step st;
+        plan_read_step(src, (uint8_t)i, &st);
+        if (st.kind < STEP_TILT_CW || st.kind > STEP_MOVE)
+            return E_PLAN_KIND;
+        if (st.omega == 0u)
+            return E_PLAN_ZERO_RATE;
+        if (!kin_in_cone(st.phi, st.beta))
+            return E_PLAN_CONE;
+        if (!step_shape_ok(&st, phi0, beta0))
+            return E_PLAN_STEP_SHAPE;
+        phi0 = st.phi;
+        beta0 = st.beta;
+    }
+    return E_OK;
+}
+
+/* A point against phi_min and both servos' travel. Segments are straight
+ * in (phi, beta) and the palm angles are linear in (phi, beta), so checking
+ * the end points checks every point between them. */
+static uint8_t point_ok(int32_t phi, int32_t beta, const struct settings *s)
+{
+    if (phi < (int32_t)s->phi_min)
+        return E_PLAN_PHI_MIN;
+    if (!kin_palm_in_range(&s->cal[HAL_PWM_LEFT], kin_psi2_left(phi, beta)) ||
+        !kin_palm_in_range(&s->cal[HAL_PWM_RIGHT], kin_psi2_right(phi, beta)))
+        return E_PLAN_PALM_RANGE;
+    return E_OK;
+}
+
+uint8_t plan_check_limits(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s)
+{
+    int32_t phi0 = h->load_phi, beta0 = h->load_beta;
+    uint8_t i, err;
+    if (h->accel > s->accel_max)
+        return E_PLAN_ACCEL;
+    err = point_ok(phi0, beta0, s);
+    if (err != E_OK)
+        return err;
+    for (i = 0; i < h->step_count; i++) {
+        struct plan_step st;
+        struct seg g;
+        plan_read_step(src, i, &st);
+        err = point_ok(st.phi, st.beta, s);
+        if (err != E_OK)
+            return err;
+        if (st.omega > s->omega_max)
+            return E_PLAN_SPEED;
+        if (seg_setup(&g, phi0, beta0, st.phi, st.beta, st.omega, h->accel) != 0u)
+            return E_PLAN_DURATION;
+        phi0 = st.phi;
+        beta0 = st.beta;
+    }
+    return E_OK;
+}
+
+uint32_t plan_duration_ms(const struct plan_src *src, const struct plan_hdr *h)
+{
+    int32_t phi0 = h->load_phi, beta0 = h->load_beta;
+    uint32_t us = 0, ms = 0;
+    uint8_t i;
+    for (i = 0; i < h->step_count; i++) {
+        struct plan_step st;
+        struct seg g;
+        plan_read_step(src, i, &st);
+        if (seg_setup(&g, phi0, beta0, st.phi, st.beta, st.omega, h->accel) == 0u)
+            us += g.t_total;
+        us += (uint32_t)st.dwell * PLAN_DWELL_US;
+        ms += us / 1000u;
+        us %= 1000u;
+        phi0 = st.phi;
+        beta0 = st.beta;
+    }
+    return ms + (us + 500u) / 1000u;
+}
