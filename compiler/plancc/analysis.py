@@ -53,12 +53,14 @@ class Analysis:
 
 
 def analyze(geom: PartGeometry, rig: Rig, mu_max: float,
-            rule: FrictionRule | None = None, model: str = "quasistatic") -> Analysis:
+            rule: FrictionRule | None = None, model: str = "quasistatic",
+            tilter=None) -> Analysis:
     """Stable edges, friction, tilt transitions, transition graph, symmetry
     and orientability of a part (lengths in the part's units, angles in rad).
 
     `rule` is the friction rule (default: the thesis' rule for mu_max);
-    `model` the transition model (plancc.transitions.MODELS).
+    `model` the transition model (plancc.transitions.MODELS); `tilter` a
+    plancc.tilting.Tilter of this part to reuse (its caches).
     Orientability (§7.3) is judged on the frictionless graph, as in the
     thesis; `orientable_at_mu_max` only uses arcs the friction rule keeps
     certain.
@@ -68,7 +70,7 @@ def analyze(geom: PartGeometry, rig: Rig, mu_max: float,
     rests = rest_states(geom)
     unstable = [s for s in rests if len(rule(s)) > 1]
     rolls = {s: friction_roll_state(geom, s, support) for s in unstable}
-    transitions = tilt_transitions(geom, rig, rule, model)
+    transitions = tilt_transitions(geom, rig, rule, model, tilter)
     graph = transition_graph(rests, transitions)
     return Analysis(
         geometry=geom,

@@ -206,20 +206,23 @@ class Planner:
     """Plans for one part in one rig under one friction bound."""
 
     def __init__(self, geom: PartGeometry, rig: Rig, mu_max: float, restitution: float,
-                 opts: PlanOptions | None = None, rule: FrictionRule | None = None):
+                 opts: PlanOptions | None = None, rule: FrictionRule | None = None,
+                 _share: "Planner | None" = None):
         self.geom = geom
         self.rig = rig
         self.mu_max = mu_max
         self.e = restitution
         self.opts = opts or PlanOptions()
         self.rule = rule or thesis_friction_rule(geom, mu_max)
+        # a planner for the same part and rig shares its tilt caches (they do not
+        # depend on friction or on the planning options)
+        self.tilter = Tilter(geom) if _share is None else _share.tilter
+        self.shadows = self.tilter.shadows
+        self._cf_cache: dict = {} if _share is None else _share._cf_cache
+        self._tg_cache: dict = {} if _share is None or _share.e != restitution else _share._tg_cache
         self.analysis: Analysis = analyze(geom, rig, mu_max, self.rule,
-                                          model=MODEL_TRANSITIONS[self.opts.model])
-        self.shadows = ShadowCache(geom)
-        self.tilter = Tilter(geom)
+                                          model=MODEL_TRANSITIONS[self.opts.model], tilter=self.tilter)
         self.rests = self.analysis.rest_states
-        self._cf_cache: dict = {}
-        self._tg_cache: dict = {}
         self.motions = self._motions()
         lo, _ = rig.tilt_phi_range()
         choose = middle_opening if self.opts.model == "thesis" else robust_chooser(self.opts, lo)
@@ -347,17 +350,18 @@ class Planner:
         cache = self.__dict__.setdefault("_variants", {})
         if key not in cache:
             if key == "frictionless":
-                cache[key] = Planner(self.geom, self.rig, 0.0, self.e, self.opts)
+                cache[key] = Planner(self.geom, self.rig, 0.0, self.e, self.opts, _share=self)
             elif key == "thesis":
                 cache[key] = Planner(self.geom, self.rig, self.mu_max, self.e,
-                                     replace(PlanOptions.thesis(), modulo_symmetry=self.opts.modulo_symmetry))
+                                     replace(PlanOptions.thesis(), modulo_symmetry=self.opts.modulo_symmetry),
+                                     _share=self)
             else:
                 base = self.rule
 
                 def rule(x, s=key, base=base):
                     return frozenset([x]) if x == s else base(x)
 
-                cache[key] = Planner(self.geom, self.rig, self.mu_max, self.e, self.opts, rule)
+                cache[key] = Planner(self.geom, self.rig, self.mu_max, self.e, self.opts, rule, _share=self)
         return cache[key]
 
     def explain(self, goal: State, start: State | None, steps) -> str:

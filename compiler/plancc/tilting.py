@@ -103,10 +103,8 @@ class Tilter:
         self.nu = _edge_normal_angles(geom)
         self.r = geom.hull - geom.cg
         self.states = [State(j, p) for p in (LEFT, RIGHT) for j in range(geom.n)]
-
-    def _stable_at(self, state: State, phi: float, beta: float) -> bool:
-        iv = self.shadows.interval(state, phi)
-        return iv is not None and iv[0] - 1e-9 <= beta <= iv[1] + 1e-9
+        self._intervals: dict = {}  # phi -> {state: stable beta interval}
+        self.bands: dict = {}  # (state, phi ranges) -> refine_bands result (transitions.tilt_bands)
 
     def _potential(self, alpha: float, o_l, o_r, m_inv, beta: float) -> float:
         r = self.r @ rotation(alpha).T
@@ -144,9 +142,20 @@ class Tilter:
         sliding = False
         path = [state]
         falls = []
+        ivs = self._intervals.setdefault(phi, {})  # stable intervals at this phi
+
+        def interval(x: State):
+            if x not in ivs:
+                ivs[x] = self.shadows.interval(x, phi)
+            return ivs[x]
+
+        def stable_at(x: State, b: float) -> bool:
+            iv = interval(x)
+            return iv is not None and iv[0] - 1e-9 <= b <= iv[1] + 1e-9
+
         flush_all = np.concatenate([flush[LEFT], flush[RIGHT]])
         for _ in range(4 * self.geom.n + 16 if max_steps is None else max_steps):
-            iv = self.shadows.interval(cur, phi)
+            iv = interval(cur)
             if iv is None:
                 raise ArithmeticError(f"state {cur} has no stable tilt at phi={phi}")
             loss = iv[0] if cw else iv[1]
@@ -160,7 +169,7 @@ class Tilter:
             # every other edge-flat pose, in the order the rotation meets them
             order = np.argsort(np.mod(turn * (flush_all - a0), 2 * math.pi), kind="stable")
             stable = (self.states[i] for i in order
-                      if self.states[i] != cur and self._stable_at(self.states[i], phi, beta))
+                      if self.states[i] != cur and stable_at(self.states[i], beta))
             nxt = next(stable, None)
             if overshoot == len(falls) and nxt is not None:
                 nxt = next(stable, nxt)

@@ -166,7 +166,10 @@ def tilt_bands(geom: PartGeometry, state: State, model: str = "quasistatic",
     out: list[Band] = []
     to_palm = other_palm(state.palm)
     anchors = all_breakpoints(geom, _mirror) if _anchors is None else _anchors
-    for lo, hi, r in refine_bands(tilter, state, sorted(inside), anchors):
+    key = (state, tuple(sorted(inside)))
+    if key not in tilter.bands:  # the refined bands do not depend on friction: keep them
+        tilter.bands[key] = refine_bands(tilter, state, sorted(inside), anchors)
+    for lo, hi, r in tilter.bands[key]:
         landing = next((s.edge for s in r.path if s.palm == to_palm), r.state.edge)
         out.append(Band(state, lo, hi, landing, r.state, r.sliding))
     # Lemma 9 outside the evaluated range
@@ -215,7 +218,7 @@ def rest_states(geom: PartGeometry) -> list[State]:
 
 
 def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule,
-                     model: str = "quasistatic") -> list[Transition]:
+                     model: str = "quasistatic", tilter: Tilter | None = None) -> list[Transition]:
     """Every tilt transition out of every rest state, inside the rig's limits.
 
     Rig limits (thesis §3.4): phi within Rig.tilt_phi_range() (phi_min and the
@@ -224,7 +227,8 @@ def tilt_transitions(geom: PartGeometry, rig: Rig, rule: FrictionRule,
     phi_lo_rig, phi_hi_rig = rig.tilt_phi_range()
     mirror = geom.mirrored()
     targets = (roll_targets(geom), roll_targets(mirror))
-    tilter = Tilter(geom) if model == "quasistatic" else None
+    if model == "quasistatic" and tilter is None:
+        tilter = Tilter(geom)
     anchors = all_breakpoints(geom, mirror) if model == "quasistatic" else None
     out = []
     for s in rest_states(geom):
