@@ -70,6 +70,13 @@ def _palm_normals(phi: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array([math.cos(a_l), math.sin(a_l)]), np.array([math.cos(a_r), math.sin(a_r)])
 
 
+def _inv2(o_l: np.ndarray, o_r: np.ndarray) -> np.ndarray:
+    """Inverse of the 2x2 matrix with rows o_l, o_r (the palms' normals)."""
+    a, b, c, d = o_l[0], o_l[1], o_r[0], o_r[1]
+    det = a * d - b * c
+    return np.array([[d, -b], [-c, a]]) / det
+
+
 def _edge_normal_angles(geom: PartGeometry) -> np.ndarray:
     d = np.roll(geom.hull, -1, axis=0) - geom.hull
     return np.arctan2(-d[:, 0], d[:, 1])
@@ -135,7 +142,7 @@ class Tilter:
         end = -beta_max(phi) if cw else beta_max(phi)
         sign = -1.0 if cw else 1.0  # the direction beta moves in
         o_l, o_r = _palm_normals(phi)
-        m_inv = np.linalg.inv(np.array([o_l, o_r]))
+        m_inv = _inv2(o_l, o_r)
         flush = {LEFT: np.mod(math.atan2(o_l[1], o_l[0]) - self.nu, 2 * math.pi),
                  RIGHT: np.mod(math.atan2(o_r[1], o_r[0]) - self.nu, 2 * math.pi)}
         cur = state
@@ -163,8 +170,8 @@ class Tilter:
                 return TiltResult(cur, sliding, tuple(path), tuple(falls))
             beta = loss + sign * _EPS_BETA
             a0 = float(flush[cur.palm][cur.edge])
-            e_plus = self._potential(a0 + _EPS_ALPHA, o_l, o_r, m_inv, beta)
-            e_minus = self._potential(a0 - _EPS_ALPHA, o_l, o_r, m_inv, beta)
+            e_plus, e_minus = self._potentials(np.array([a0 + _EPS_ALPHA, a0 - _EPS_ALPHA]),
+                                               o_l, o_r, m_inv, beta)
             turn = 1.0 if e_plus < e_minus else -1.0
             # every other edge-flat pose, in the order the rotation meets them
             order = np.argsort(np.mod(turn * (flush_all - a0), 2 * math.pi), kind="stable")
@@ -192,7 +199,7 @@ class Tilter:
         pose and the next pose with an edge flat on a palm (thesis §3.1: in
         between, the potential has no interior minimum)."""
         o_l, o_r = _palm_normals(phi)
-        m_inv = np.linalg.inv(np.array([o_l, o_r]))
+        m_inv = _inv2(o_l, o_r)
         flush_all = np.concatenate([
             np.mod(math.atan2(o_l[1], o_l[0]) - self.nu, 2 * math.pi),
             np.mod(math.atan2(o_r[1], o_r[0]) - self.nu, 2 * math.pi)])
