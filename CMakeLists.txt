@@ -103,3 +103,9 @@ if(PALM_FUZZ)
     target_link_options(fuzz_${target} PRIVATE ${PALM_FUZZ_FLAGS})
   endforeach()
 endif()
+
+# The Arduino Uno board and its simavr harness (tools/simavr/CMakeLists.txt;
+# needs avr-gcc, and libsimavr for the harness). Not in the clang fuzz build.
+if(NOT PALM_FUZZ)
+  add_subdirectory(tools/simavr)
+endif()

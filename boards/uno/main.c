@@ -1,0 +1,269 @@
+/* boards/uno: the firmware core on an Arduino Uno / Nano (ATmega328P, 16 MHz).
+ *
+ *   servos   Timer1 fast PWM, mode 14 (TOP = ICR1 = 39999): 50 Hz frames,
+ *            0.5 us per count (prescaler 8), OC1A = PB1 = pin 9 (left),
+ *            OC1B = PB2 = pin 10 (right). New widths are latched into
+ *            OCR1A/B by the overflow interrupt (at the frame start), so a
+ *            frame never carries a cut or doubled pulse.
+ *   serial   USART0 at 115200 8N1, U2X = 1, UBRR = 16: 117 647 baud, +2.1 %
+ *            (U2X = 0 would give UBRR 8, -3.5 %, out of spec). Receive
+ *            interrupt -> fw_rx_byte (the core's ring); transmit ring of
+ *            UNO_TX_SIZE bytes drained by the UDRE interrupt.
+ *   tick     Timer2 CTC every 500 us (prescaler 32, OCR2A = 249); a
+ *            microsecond accumulator marks a tick due every 1e6/hz us; the
+ *            main loop runs fw_tick. At 50 Hz the tick falls ~250 us after
+ *            each frame start, so each frame carries the previous tick.
+ *   storage  the 1 KB EEPROM (the core's layout, store.h: 1016 bytes used).
+ *   watchdog 1 s (WDTO_1S); disabled first thing in main after a reset.
+ *
+ * See docs/boards/uno.md. Build: tools/simavr/CMakeLists.txt (Debian
+ * avr-gcc) or `pio run -e uno`. With -DUNO_PROBE the firmware also drives
+ * PB0 (pin 8) high during each fw_tick and PB3 (pin 11) high at the start
+ * of the PWM-update interrupt, for tools/bench/uno_bench.sh. */
+#include <avr/eeprom.h>
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+#include <avr/wdt.h>
+#include <stdint.h>
+
+#include "fw.h"
+#include "hal.h"
+#include "store.h"
+
+#ifndef F_CPU
+#define F_CPU 16000000UL
+#endif
+
+#define UNO_TX_SIZE 128u /* a power of two; holds a whole status line (~115 bytes) */
+#define PWM_TOP 39999u  /* 20 000 us in 0.5 us counts */
+#define TICK_BASE_US 500u
+
+static struct fw g_fw;
+
+static volatile uint16_t pwm_next[2];      /* OCR values for the next frame */
+static volatile uint8_t tx_buf[UNO_TX_SIZE];
+static volatile uint8_t tx_head, tx_tail;
+static volatile uint8_t ticks_due;
+static volatile uint16_t tick_acc_us;
+static volatile uint16_t tick_period_us = 20000u;
+
+/* ---- servo PWM ------------------------------------------------------------ */
+
+ISR(TIMER1_OVF_vect)
+{
+#ifdef UNO_PROBE
+    PORTB |= _BV(PB3);
+#endif
+    OCR1A = pwm_next[0];
+    OCR1B = pwm_next[1];
+#ifdef UNO_PROBE
+    PORTB &= (uint8_t)~_BV(PB3);
+#endif
+}
+
+void hal_pwm_write(uint8_t channel, uint16_t half_us)
+{
+    /* 0 = off: OCR = 0 gives a 1-count glitch in fast PWM, so the output
+     * is disconnected instead. */
+    uint8_t sreg;
+    if (channel > 1)
+        return;
+    if (half_us > PWM_TOP)
+        half_us = PWM_TOP;
+    sreg = SREG;
+    cli();
+    /* non-inverting fast PWM is high for OCR + 1 counts */
+    pwm_next[channel] = half_us ? (uint16_t)(half_us - 1u) : 0u;
+    if (channel == 0) {
+        if (half_us)
+            TCCR1A |= _BV(COM1A1);
+        else
+            TCCR1A &= (uint8_t)~_BV(COM1A1);
+    } else {
+        if (half_us)
+            TCCR1A |= _BV(COM1B1);
+        else
+            TCCR1A &= (uint8_t)~_BV(COM1B1);
+    }
+    SREG = sreg;
+}
+
+static void pwm_init(void)
+{
+    PORTB &= (uint8_t)~(_BV(PB1) | _BV(PB2));
+    DDRB |= _BV(DDB1) | _BV(DDB2);
+    TCCR1B = 0;
+    TCCR1A = _BV(WGM11);            /* outputs connected by hal_pwm_write */
+    ICR1 = PWM_TOP;                 /* before TCCR1B (simavr) */
+    OCR1A = 0;
+    OCR1B = 0;
+    TCNT1 = 0;
+    TIMSK1 = _BV(TOIE1);
+}
+
+/* ---- serial --------------------------------------------------------------- */
+
+ISR(USART_RX_vect)
+{
+    uint8_t status = UCSR0A;
+    uint8_t b = UDR0;
+    if (status & (_BV(FE0) | _BV(DOR0))) {
+        /* framing error / overrun: the byte is still passed on; the core's
+         * frame CRC or line parser deals with garbage */
+    }
+    fw_rx_byte(&g_fw, b);
+}
+
+ISR(USART_UDRE_vect)
+{
+    uint8_t t = tx_tail;
+    if (t == tx_head) {
+        UCSR0B &= (uint8_t)~_BV(UDRIE0);
+        return;
+    }
+    UDR0 = tx_buf[t];
+    tx_tail = (uint8_t)((t + 1u) & (UNO_TX_SIZE - 1u));
+}
+
+void hal_serial_write(const uint8_t *data, uint8_t len)
+{
+    while (len--) {
+        uint8_t h = tx_head;
+        uint8_t next = (uint8_t)((h + 1u) & (UNO_TX_SIZE - 1u));
+        while (next == tx_tail) {
+            /* full: wait for the UDRE interrupt (interrupts are on in the
+             * main loop, where all output is produced) */
+            wdt_reset();
+        }
+        tx_buf[h] = *data++;
+        tx_head = next;
+        UCSR0B |= _BV(UDRIE0);
+    }
+}
+
+static void uart_init(void)
+{
+    UBRR0 = 16;                     /* 16e6 / (8 * 17) = 117 647 baud, +2.1 % */
+    UCSR0A = _BV(U2X0);
+    UCSR0C = _BV(UCSZ01) | _BV(UCSZ00); /* 8N1 */
+    UCSR0B = _BV(RXEN0) | _BV(TXEN0) | _BV(RXCIE0);
+}
+
+/* ---- storage -------------------------------------------------------------- */
+
+uint16_t hal_storage_size(void) { return (uint16_t)(E2END + 1); }
+
+uint8_t hal_storage_read(uint16_t addr)
+{
+    return addr <= E2END ? eeprom_read_byte((const uint8_t *)addr) : 0xFFu;
+}
+
+void hal_storage_write(uint16_t addr, uint8_t value)
+{
+    if (addr > E2END)
+        return;
+    wdt_reset();
+    eeprom_write_byte((uint8_t *)addr, value); /* waits for the previous write (3.4 ms) */
+    eeprom_busy_wait();
+}
+
+/* ---- tick ----------------------------------------------------------------- */
+
+ISR(TIMER2_COMPA_vect)
+{
+    uint16_t acc = (uint16_t)(tick_acc_us + TICK_BASE_US);
+    if (acc >= tick_period_us) {
+        acc = (uint16_t)(acc - tick_period_us);
+        if (ticks_due < 255u)
+            ticks_due++;
+    }
+    tick_acc_us = acc;
+}
+
+void hal_tick_set_rate(uint16_t hz)
+{
+    uint8_t sreg;
+    if (hz < 50u)
+        hz = 50u;
+    sreg = SREG;
+    cli();
+    tick_period_us = (uint16_t)(UINT32_C(1000000) / hz);
+    if (tick_acc_us >= tick_period_us)
+        tick_acc_us = 0;
+    SREG = sreg;
+}
+
+static void timers_start(void)
+{
+    TCCR2A = _BV(WGM21);            /* CTC, TOP = OCR2A */
+    OCR2A = 249;                    /* 250 counts of 2 us = 500 us */
+    TIMSK2 = _BV(OCIE2A);
+    /* start both timers together: the first tick comes 250 us after the
+     * first frame starts (TCNT2 = 124 -> compare after 125 counts) and stays
+     * locked to the frames (one clock) */
+    GTCCR = _BV(TSM) | _BV(PSRASY) | _BV(PSRSYNC);
+    OCR1A = pwm_next[0];            /* the first frame too */
+    OCR1B = pwm_next[1];
+    TCNT1 = 0;
+    TCNT2 = 124;
+    tick_acc_us = (uint16_t)(tick_period_us - TICK_BASE_US);
+    TCCR1B = _BV(WGM13) | _BV(WGM12) | _BV(CS11); /* mode 14, clk/8 */
+    TCCR2B = _BV(CS21) | _BV(CS20);               /* clk/32 */
+    GTCCR = 0;
+}
+
+/* ---- watchdog ------------------------------------------------------------- */
+
+void hal_watchdog_kick(void) { wdt_reset(); }
+
+/* ---- main ----------------------------------------------------------------- */
+
+int main(void)
+{
+    /* a reset by the watchdog leaves it running: off first (the C start-up
+     * code before main takes well under its shortest timeout, 15 ms) */
+    MCUSR = 0;
+    wdt_disable();
+#ifdef UNO_PROBE
+    DDRB |= _BV(DDB0) | _BV(DDB3);
+#endif
+    wdt_enable(WDTO_1S);
+    pwm_init();
+    uart_init();
+    fw_init(&g_fw);                  /* sets the tick rate and the home pose */
+    timers_start();
+    sei();
+    for (;;) {
+        uint8_t due;
+        fw_poll(&g_fw);
+        cli();
+        due = ticks_due;
+        if (due)
+            ticks_due = (uint8_t)(due - 1u);
+        sei();
+        if (due) {
+#ifdef UNO_PROBE
+            PORTB |= _BV(PB0);
+#endif
+            fw_tick(&g_fw);
+#ifdef UNO_PROBE
+            PORTB &= (uint8_t)~_BV(PB0);
+#endif
+            continue;
+        }
+        /* nothing to do: sleep until the next interrupt (the RX interrupt
+         * or the 500 us timer wakes the core) */
+        SMCR = 0; /* idle mode (set_sleep_mode trips -Wconversion in avr-libc 2.0) */
+        cli();
+        if (!ticks_due && g_fw.rx.head == g_fw.rx.tail) {
+            sleep_enable();
+            sei();
+            sleep_cpu();
+            sleep_disable();
+        } else {
+            sei();
+        }
+        __asm__ __volatile__("nop"); /* simavr takes an interrupt two instructions after sei */
+    }
+}

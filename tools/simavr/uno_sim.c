@@ -1,0 +1,343 @@
+/* uno_sim: the Arduino Uno firmware (boards/uno, an ATmega328P ELF) in
+ * simavr, with its UART on a pseudo-terminal and a log of every edge of
+ * OC1A/OC1B (and of the probe pins PB0/PB3, and every transmitted byte)
+ * with its CPU cycle count.
+ *
+ *   uno_sim FIRMWARE.elf [--eeprom FILE] [--log FILE] [--speed X]
+ *           [--exit-after-ms N] [--link PATH] [--stack-report] [--profile FILE]
+ *
+ * Prints "pty: /dev/pts/N" on stdout, as boards/host does. --eeprom: the 1 KB
+ * EEPROM image, loaded at start (if the file exists) and written back when
+ * it changes and at exit: a restart of uno_sim is a power cycle. --speed X:
+ * simulated time runs at most X times real time (default 1; 0 = as fast as
+ * possible). --stack-report: at exit, print the stack's high-water mark
+ * (the RAM is painted at start) on stderr. --profile FILE: at exit, write
+ * "BYTE_ADDRESS CYCLES" for every instruction executed while PB0 is high
+ * (the UNO_PROBE build's fw_tick window; interrupts inside it count too).
+ * The log (text, one event a line):
+ *   e CYCLE PIN LEVEL    PIN: 1 = PB1/OC1A/pin 9, 2 = PB2/OC1B/pin 10, 0 = PB0, 3 = PB3
+ *   u CYCLE BYTE         a byte the firmware wrote to UDR0 (decimal)
+ * simavr 1.6 pitfalls handled here (docs/boards/uno.md): the Timer1 mode-14
+ * waveform is repaired, the UART's XON/XOFF is honoured, sleep is a no-op
+ * and the run loop is paced with cycle timers. */
+#define _XOPEN_SOURCE 700
+#define _DEFAULT_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <simavr/avr_eeprom.h>
+#include <simavr/avr_ioport.h>
+#include <simavr/avr_timer.h>
+#include <simavr/avr_uart.h>
+#include <simavr/sim_avr.h>
+#include <simavr/sim_elf.h>
+#include <simavr/sim_io.h>
+
+#define EE_SIZE 1024
+#define FREQ 16000000u
+
+static avr_t *avr;
+static int pty_fd = -1;
+static FILE *logf;
+static volatile sig_atomic_t quit;
+static int xon = 1;
+static uint8_t inq[4096];
+static size_t inq_len;
+static uint8_t outq[65536];
+static size_t outq_len;
+
+static void on_signal(int s) { (void)s; quit = 1; }
+
+static void pin_hook(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    if (logf)
+        fprintf(logf, "e %llu %d %u\n", (unsigned long long)avr->cycle, (int)(intptr_t)param, value ? 1u : 0u);
+}
+
+static void uart_out_hook(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq; (void)param;
+    if (logf)
+        fprintf(logf, "u %llu %u\n", (unsigned long long)avr->cycle, value & 0xFFu);
+    if (outq_len < sizeof outq)
+        outq[outq_len++] = (uint8_t)value;
+}
+
+static void xon_hook(struct avr_irq_t *irq, uint32_t value, void *param) { (void)irq; (void)value; (void)param; xon = 1; }
+static void xoff_hook(struct avr_irq_t *irq, uint32_t value, void *param) { (void)irq; (void)value; (void)param; xon = 0; }
+
+static void no_sleep(avr_t *a, avr_cycle_count_t howlong) { (void)a; (void)howlong; }
+
+static avr_cycle_count_t stop_timer(avr_t *a, avr_cycle_count_t when, void *param)
+{
+    (void)a; (void)when; (void)param;
+    return 0;
+}
+
+/* simavr 1.6: mode 14 (fast PWM, TOP = ICR1) has the wrong waveform kind */
+static void fix_timer1(void)
+{
+    avr_io_t *io;
+    for (io = avr->io_port; io; io = io->next) {
+        if (io->kind && !strcmp(io->kind, "timer")) {
+            avr_timer_t *t = (avr_timer_t *)io;
+            if (t->name == '1')
+                t->wgm_op[14] = (avr_timer_wgm_t)AVR_TIMER_WGM_ICFASTPWM();
+        }
+    }
+}
+
+static uint8_t ee_shadow[EE_SIZE];
+
+static void ee_get(uint8_t *buf)
+{
+    avr_eeprom_desc_t d = {.ee = buf, .offset = 0, .size = EE_SIZE};
+    avr_ioctl(avr, AVR_IOCTL_EEPROM_GET, &d);
+    /* GET points d.ee at simavr's own buffer */
+    if (d.ee != buf)
+        memcpy(buf, d.ee, EE_SIZE);
+}
+
+static void ee_save(const char *path)
+{
+    uint8_t cur[EE_SIZE];
+    FILE *f;
+    if (!path)
+        return;
+    ee_get(cur);
+    if (!memcmp(cur, ee_shadow, EE_SIZE))
+        return;
+    memcpy(ee_shadow, cur, EE_SIZE);
+    f = fopen(path, "wb");
+    if (!f || fwrite(cur, 1, EE_SIZE, f) != EE_SIZE)
+        perror("uno_sim: eeprom");
+    if (f)
+        fclose(f);
+}
+
+static double wall(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int open_pty(const char *link_path)
+{
+    int m = posix_openpt(O_RDWR | O_NOCTTY), s;
+    struct termios t;
+    const char *name;
+    if (m < 0 || grantpt(m) || unlockpt(m) || !(name = ptsname(m))) {
+        perror("uno_sim: pty");
+        exit(2);
+    }
+    s = open(name, O_RDWR | O_NOCTTY); /* kept open: no EOF/EIO when a client closes */
+    if (s < 0 || tcgetattr(s, &t)) {
+        perror("uno_sim: pty slave");
+        exit(2);
+    }
+    cfmakeraw(&t);
+    cfsetispeed(&t, B115200);
+    cfsetospeed(&t, B115200);
+    tcsetattr(s, TCSANOW, &t);
+    if (link_path) {
+        unlink(link_path);
+        if (symlink(name, link_path))
+            perror("uno_sim: symlink");
+    }
+    printf("pty: %s\n", name);
+    fflush(stdout);
+    fcntl(m, F_SETFL, fcntl(m, F_GETFL) | O_NONBLOCK);
+    return m;
+}
+
+int main(int argc, char **argv)
+{
+    const char *elf = NULL, *eeprom = NULL, *log_path = NULL, *link_path = NULL;
+    double speed = 1.0;
+    long long exit_after_ms = -1;
+    int stack_report = 0;
+    const char *profile_path = NULL;
+    static uint64_t prof[16384]; /* cycles per flash word while PB0 (the tick probe) is high */
+    elf_firmware_t fw;
+    int i;
+    double t0;
+    avr_irq_t *irq;
+    uint32_t flags = 0;
+
+    memset(&fw, 0, sizeof fw);
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (v && !strcmp(a, "--eeprom")) { eeprom = v; i++; }
+        else if (v && !strcmp(a, "--log")) { log_path = v; i++; }
+        else if (v && !strcmp(a, "--speed")) { speed = atof(v); i++; }
+        else if (v && !strcmp(a, "--link")) { link_path = v; i++; }
+        else if (v && !strcmp(a, "--exit-after-ms")) { exit_after_ms = atoll(v); i++; }
+        else if (!strcmp(a, "--stack-report")) stack_report = 1;
+        else if (v && !strcmp(a, "--profile")) { profile_path = v; i++; }
+        else if (a[0] != '-' && !elf) elf = a;
+        else {
+            fprintf(stderr, "usage: uno_sim FIRMWARE.elf [--eeprom FILE] [--log FILE] [--speed X] "
+                            "[--exit-after-ms N] [--link PATH]\n");
+            return 2;
+        }
+    }
+    if (!elf) {
+        fprintf(stderr, "uno_sim: no firmware ELF given\n");
+        return 2;
+    }
+    if (elf_read_firmware(elf, &fw)) {
+        fprintf(stderr, "uno_sim: cannot read %s\n", elf);
+        return 2;
+    }
+    avr = avr_make_mcu_by_name("atmega328p");
+    if (!avr) {
+        fprintf(stderr, "uno_sim: no atmega328p in simavr\n");
+        return 2;
+    }
+    avr_init(avr);
+    avr->frequency = FREQ;
+    avr->log = 0;
+    avr_load_firmware(avr, &fw);
+    avr->frequency = FREQ;
+    avr->sleep = no_sleep;
+    fix_timer1();
+    /* paint the RAM: the stack's high-water mark is where the paint ends */
+    memset(avr->data + 0x100, 0xAA, (size_t)(avr->ramend - 0x100 + 1));
+
+    memset(ee_shadow, 0xFF, sizeof ee_shadow);
+    if (eeprom) {
+        FILE *f = fopen(eeprom, "rb");
+        if (f) {
+            uint8_t buf[EE_SIZE];
+            size_t n = fread(buf, 1, EE_SIZE, f);
+            fclose(f);
+            if (n == EE_SIZE) {
+                avr_eeprom_desc_t d = {.ee = buf, .offset = 0, .size = EE_SIZE};
+                avr_ioctl(avr, AVR_IOCTL_EEPROM_SET, &d); /* returns -1 even on success */
+                memcpy(ee_shadow, buf, EE_SIZE);
+            }
+        } else {
+            ee_get(ee_shadow);
+            memset(ee_shadow, 0, sizeof ee_shadow); /* force the first save */
+        }
+    }
+    if (log_path) {
+        logf = fopen(log_path, "w");
+        if (!logf) {
+            perror(log_path);
+            return 2;
+        }
+        setvbuf(logf, NULL, _IOFBF, 1 << 16);
+    }
+
+    avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), uart_out_hook, NULL);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), xon_hook, NULL);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), xoff_hook, NULL);
+    irq = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+    for (i = 0; i < 4; i++)
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), i), pin_hook, (void *)(intptr_t)i);
+
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    signal(SIGPIPE, SIG_IGN);
+    pty_fd = open_pty(link_path);
+
+    t0 = wall();
+    {
+        const avr_cycle_count_t slice = FREQ / 2000u; /* 0.5 ms of simulated time per step */
+        double last_ee = t0;
+        while (!quit) {
+            avr_cycle_count_t target = avr->cycle + slice;
+            int st = cpu_Running;
+            ssize_t n;
+            double now;
+            /* input from the pty, fed while the UART's FIFO says XON */
+            if (inq_len < sizeof inq) {
+                n = read(pty_fd, inq + inq_len, sizeof inq - inq_len);
+                if (n > 0)
+                    inq_len += (size_t)n;
+            }
+            while (inq_len && xon) {
+                uint8_t b = inq[0];
+                memmove(inq, inq + 1, --inq_len);
+                avr_raise_irq(irq, b);
+            }
+            avr_cycle_timer_register(avr, target - avr->cycle, stop_timer, NULL);
+            while (avr->cycle < target) {
+                avr_flashaddr_t pc = avr->pc;
+                avr_cycle_count_t c = avr->cycle;
+                int probe = profile_path && (avr->data[0x25] & 1u); /* PORTB bit 0 */
+                st = avr_run(avr);
+                if (probe && pc / 2 < 16384)
+                    prof[pc / 2] += avr->cycle - c;
+                if (st == cpu_Done || st == cpu_Crashed)
+                    break;
+            }
+            if (st == cpu_Done || st == cpu_Crashed) {
+                fprintf(stderr, "uno_sim: the core stopped (%s) at cycle %llu\n", st == cpu_Done ? "done" : "crashed",
+                        (unsigned long long)avr->cycle);
+                break;
+            }
+            if (outq_len) {
+                n = write(pty_fd, outq, outq_len);
+                if (n > 0) {
+                    memmove(outq, outq + n, outq_len - (size_t)n);
+                    outq_len -= (size_t)n;
+                }
+            }
+            now = wall();
+            if (speed > 0) {
+                double sim_s = (double)avr->cycle / FREQ;
+                double ahead = sim_s / speed - (now - t0);
+                if (ahead > 0.002)
+                    usleep((useconds_t)(ahead * 1e6));
+            }
+            if (now - last_ee > 0.05) {
+                ee_save(eeprom);
+                if (logf)
+                    fflush(logf);
+                last_ee = now;
+            }
+            if (exit_after_ms >= 0 && avr->cycle >= (avr_cycle_count_t)exit_after_ms * (FREQ / 1000u))
+                break;
+        }
+    }
+    ee_save(eeprom);
+    if (logf)
+        fclose(logf);
+    if (profile_path) {
+        FILE *f = fopen(profile_path, "w");
+        unsigned w;
+        for (w = 0; f && w < 16384; w++)
+            if (prof[w])
+                fprintf(f, "%u %llu\n", w * 2u, (unsigned long long)prof[w]);
+        if (f)
+            fclose(f);
+    }
+    if (stack_report) {
+        /* the first run of 32 painted bytes below RAMEND ends the stack */
+        int a, run = 0, lowest = avr->ramend;
+        for (a = avr->ramend; a >= 0x100; a--) {
+            if (avr->data[a] == 0xAA) {
+                if (++run == 32)
+                    break;
+            } else {
+                run = 0;
+                lowest = a;
+            }
+        }
+        fprintf(stderr, "uno_sim: stack high-water %d bytes (RAMEND 0x%X, lowest touched 0x%X)\n",
+                avr->ramend - lowest + 1, avr->ramend, lowest);
+    }
+    return 0;
+}
