@@ -29,7 +29,7 @@ from plancc.tilting import Tilter
 from plancc.rig import Rig
 from plancc.speed import impact_cos_alpha, impact_speed_limit, point_mass_tilt
 from plancc.stability import edge_support
-from plancc.states import CW, LEFT, RIGHT, State
+from plancc.states import CW, LEFT, State
 from plancc.symmetry import rotational_symmetries
 from plancc.trajectory import duration
 from plancc.transitions import Motion, theorem16_motions

@@ -32,7 +32,7 @@ import numpy as np
 
 from plancc.geometry import PartGeometry, rotation
 from plancc.regions import ShadowCache, beta_max
-from plancc.states import LEFT, RIGHT, State, other_palm
+from plancc.states import LEFT, RIGHT, State
 
 _EPS_BETA = 1e-9     # how far past the loss of stability the direction is probed
 _EPS_ALPHA = 1e-7    # rotation probe (rad)
