@@ -2,17 +2,31 @@
 #include "hal.h"
 #include "kin.h"
 
+/* Each servo's calibration constants, prepared again only when the
+ * calibration changes, so a tick divides by nothing (kin_pulse_lin). */
+static uint16_t pulse_of(struct exec *ex, const struct settings *s, uint8_t ch, int32_t psi2)
+{
+    if (!kin_lin_fresh(&ex->lin[ch], &s->cal[ch]))
+        kin_lin_init(&ex->lin[ch], &s->cal[ch]);
+    return kin_pulse_lin(&ex->lin[ch], &s->cal[ch], psi2);
+}
+
 static void compute_pulses(struct exec *ex, const struct settings *s)
 {
     if (ex->raw)
         return;
-    ex->pulse[HAL_PWM_LEFT] = kin_pulse(&s->cal[HAL_PWM_LEFT], kin_psi2_left(ex->phi, ex->beta));
-    ex->pulse[HAL_PWM_RIGHT] = kin_pulse(&s->cal[HAL_PWM_RIGHT], kin_psi2_right(ex->phi, ex->beta));
+    ex->pulse[HAL_PWM_LEFT] = pulse_of(ex, s, HAL_PWM_LEFT, kin_psi2_left(ex->phi, ex->beta));
+    ex->pulse[HAL_PWM_RIGHT] = pulse_of(ex, s, HAL_PWM_RIGHT, kin_psi2_right(ex->phi, ex->beta));
 }
 
 void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz)
 {
+    uint16_t step;
     ex->tick_us = (uint16_t)(UINT32_C(1000000) / tick_hz);
+    ex->tick_ms_part = (uint16_t)(ex->tick_us / 1000u);
+    ex->tick_us_part = (uint16_t)(ex->tick_us % 1000u);
+    step = (uint16_t)((uint32_t)EXEC_RATE_ONE * ex->tick_us / EXEC_RAMP_US);
+    ex->ramp_step = step == 0u ? 1u : step;
 }
 
 void exec_init(struct exec *ex, uint16_t tick_hz)
@@ -155,9 +169,7 @@ static void note_event(struct exec *ex, uint8_t ev)
 static void ramp_rate(struct exec *ex)
 {
     uint16_t target = rate_target(ex);
-    uint16_t step = (uint16_t)((uint32_t)EXEC_RATE_ONE * ex->tick_us / EXEC_RAMP_US);
-    if (step == 0u)
-        step = 1u;
+    uint16_t step = ex->ramp_step;
     if (ex->rate < target)
         ex->rate = (uint16_t)(target - ex->rate > step ? ex->rate + step : target);
     else if (ex->rate > target)
@@ -198,16 +210,24 @@ static uint8_t advance_run(struct exec *ex, const struct settings *s)
 void exec_tick(struct exec *ex, const struct settings *s)
 {
     uint32_t dt;
-    ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us);
-    while (ex->uptime_us >= 1000u) {
+    ex->uptime_ms += ex->tick_ms_part;
+    ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us_part);
+    if (ex->uptime_us >= 1000u) {
         ex->uptime_us = (uint16_t)(ex->uptime_us - 1000u);
         ex->uptime_ms++;
     }
     if (ex->state != EX_IDLE) {
         ramp_rate(ex);
-        dt = (uint32_t)ex->tick_us * ex->rate + ex->rate_rem;
-        ex->rate_rem = (uint16_t)(dt % EXEC_RATE_ONE);
-        dt /= EXEC_RATE_ONE;
+        if (ex->rate == EXEC_RATE_ONE) {
+            /* real time: dt = tick_us exactly, the remainder stays */
+            dt = ex->tick_us;
+        } else if (ex->rate == 0u) {
+            dt = 0; /* held: rate_rem < EXEC_RATE_ONE stays */
+        } else {
+            dt = (uint32_t)ex->tick_us * ex->rate + ex->rate_rem;
+            ex->rate_rem = (uint16_t)(dt % EXEC_RATE_ONE);
+            dt /= EXEC_RATE_ONE;
+        }
         ex->t += dt;
         switch (ex->state) {
         case EX_MOVE:

@@ -13,6 +13,7 @@
 #define FW_EXEC_H
 
 #include <stdint.h>
+#include "kin.h"
 #include "motion.h"
 #include "plan.h"
 #include "settings.h"
@@ -49,6 +50,10 @@ struct exec {
     uint16_t rate;        /* motion clock rate, EXEC_RATE_ONE = real time */
     uint16_t rate_rem;    /* remainder of the rate scaling */
     uint16_t tick_us;     /* tick period */
+    uint16_t tick_ms_part; /* tick_us / 1000 and tick_us % 1000, for the uptime */
+    uint16_t tick_us_part;
+    uint16_t ramp_step;   /* rate change per tick while ramping */
+    struct kin_lin lin[2]; /* each servo's calibration prepared for the tick */
     uint32_t uptime_ms;   /* time since boot, from the ticks */
     uint16_t uptime_us;   /* sub-millisecond part */
     /* the running plan */

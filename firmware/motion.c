@@ -74,13 +74,13 @@ uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int3
 
 uint32_t frac_q16(uint32_t num, uint32_t den)
 {
-    uint32_t q = 0;
+    uint16_t q = 0; /* 16 quotient bits: num < den */
     uint8_t i;
     if (den == 0u || num >= den)
         return Q16_ONE;
     for (i = 0; i < 16u; i++) {
         num <<= 1;
-        q <<= 1;
+        q = (uint16_t)(q << 1);
         if (num >= den) {
             num -= den;
             q |= 1u;
