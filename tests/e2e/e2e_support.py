@@ -28,6 +28,21 @@ def build_host() -> str | None:
     return None
 
 
+def stop_process(proc) -> None:
+    """End a device process started with pipes (terminate, then kill) and close them."""
+    if proc is None:
+        return
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+    proc.stdout.close()
+    proc.stderr.close()
+
+
 class HostDevice:
     """One run of the host build: .port is its pty; restart() is a power cycle."""
 
@@ -55,16 +70,7 @@ class HostDevice:
         self.port = line.split(" ", 1)[1].strip()
 
     def stop(self):
-        if self.proc and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(5)
-        if self.proc:
-            self.proc.stdout.close()
-            self.proc.stderr.close()
+        stop_process(self.proc)
         self.proc = None
 
     def restart(self, extra=None):

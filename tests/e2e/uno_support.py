@@ -12,6 +12,8 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from e2e_support import stop_process
+
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("PALM_BUILD_DIR", ROOT / "build"))
 UNO_ELF = Path(os.environ.get("PALM_UNO_ELF", BUILD / "palmorient-uno.elf"))
@@ -81,16 +83,7 @@ class UnoDevice:
         self.port = line.split(" ", 1)[1].strip()
 
     def stop(self):
-        if self.proc and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(5)
-        if self.proc:
-            self.proc.stdout.close()
-            self.proc.stderr.close()
+        stop_process(self.proc)
         self.proc = None
 
     def restart(self):

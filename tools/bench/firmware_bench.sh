@@ -34,17 +34,7 @@ cmake --build "$out" --target palmorient-host palm_core -j "$(nproc)" >/dev/null
 
 plan=${PLAN:-tests/vectors/house-homing-a-left.bin}
 # an EEPROM image with the plan in slot 0 (store.h layout)
-"$PY" - "$plan" "$out/eeprom.bin" <<'PYEOF'
-import binascii, struct, sys
-plan = open(sys.argv[1], "rb").read()
-img = bytearray(b"\xff" * 1024)
-img[0:len(plan)] = plan
-pid = struct.unpack_from("<I", plan, len(plan) - 4)[0]
-meta = bytes([0xA5, 0]) + struct.pack("<HHI", 1, len(plan), pid)
-meta += struct.pack("<H", binascii.crc_hqx(meta, 0xFFFF))
-img[896:896 + 12] = meta
-open(sys.argv[2], "wb").write(img)
-PYEOF
+"$PY" tools/bench/eeprom_image.py "$plan" "$out/eeprom.bin"
 
 echo "== executor tick on the host build (callgrind, $plan, 50 Hz)"
 printf 'run\n' | valgrind --tool=callgrind --callgrind-out-file="$out/callgrind.out" \

@@ -26,17 +26,7 @@ cmake --build "$out" >"$out/build.log" 2>&1 || { cat "$out/build.log"; exit 1; }
 elf=$out/palmorient-uno-probe.elf
 plan=${PLAN:-tests/vectors/rectangle-homing-a-left.bin}
 
-"$PY" - "$plan" "$out/eeprom.bin" <<'PYEOF'
-import binascii, struct, sys
-plan = open(sys.argv[1], "rb").read()
-img = bytearray(b"\xff" * 1024)
-img[0:len(plan)] = plan
-pid = struct.unpack_from("<I", plan, len(plan) - 4)[0]
-meta = bytes([0xA5, 0]) + struct.pack("<HHI", 1, len(plan), pid)
-meta += struct.pack("<H", binascii.crc_hqx(meta, 0xFFFF))
-img[896:896 + 12] = meta
-open(sys.argv[2], "wb").write(img)
-PYEOF
+"$PY" tools/bench/eeprom_image.py "$plan" "$out/eeprom.bin"
 
 echo "== fw_tick and the PWM-update interrupt on the ATmega328P in simavr ($plan, 50 Hz)"
 rm -f "$out/sim.log"
