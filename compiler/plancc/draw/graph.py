@@ -82,21 +82,23 @@ def graph_figure(a: Analysis, title: str = ""):
                            edgecolors="#333333", linewidths=1.0, ax=ax)
     nx.draw_networkx_labels(g, data.pos, labels=data.labels, font_size=10, ax=ax)
     rad = 0.12
-    for k, e in enumerate(data.edges):
-        back = g.has_edge(e.end, e.start)
+    for e in data.edges:
+        # an arc with a partner the other way bows a little; one between two
+        # states of the same palm (none in the example parts) bows clear of the column
+        curve = 0.5 if e.start.palm == e.end.palm else rad if g.has_edge(e.end, e.start) else 0.0
         style = "solid" if e.certain else "dashed"
         color = "#1f77b4" if e.start.palm == LEFT else "#d95f02"
         nx.draw_networkx_edges(g, data.pos, edgelist=[(e.start, e.end)], ax=ax, style=style,
                                edge_color=color, width=1.3, arrows=True, arrowsize=14,
-                               node_size=1500, connectionstyle=f"arc3,rad={rad if back else 0.0}")
+                               node_size=1500, connectionstyle=f"arc3,rad={curve}")
         # put the label on the arc, staggered along it so labels of arcs that
         # leave the same node do not sit on top of each other
         (x0, y0), (x1, y1) = data.pos[e.start], data.pos[e.end]
         t = 0.27  # near the start node: cw labels left of the middle, ccw ones right of it
         mx, my = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
-        if back:  # the arc bows to the right of its direction
+        if curve:  # the arc bows to the right of its direction
             dx, dy = x1 - x0, y1 - y0
-            bow = 2 * rad * t * (1 - t)  # the quadratic Bezier of arc3
+            bow = 2 * curve * t * (1 - t)  # the quadratic Bezier of arc3
             mx, my = mx + bow * dy, my - bow * dx
         ax.text(mx, my, e.label, fontsize=6.5, color=color, ha="center", va="center", zorder=5,
                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": color, "lw": 0.4, "alpha": 0.9})
