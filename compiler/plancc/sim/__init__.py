@@ -1,0 +1,13 @@
+"""The simulated two-palm rig (issue 6): a pymunk (Chipmunk 2D) model of the
+palms and the part that runs a sampled trajectory and says where the part
+ended. Interface: /work/shared-notes/sim-interface.md; model, thresholds and
+validation: docs/simulation.md.
+
+    from plancc.sim import Physics, Outcome, simulate, tilt_samples, OUTCOME_KINDS
+"""
+
+from plancc.sim.model import OUTCOME_KINDS, Outcome, Physics
+from plancc.sim.runner import simulate
+from plancc.sim.samples import hold_samples, tilt_samples
+
+__all__ = ["OUTCOME_KINDS", "Outcome", "Physics", "simulate", "tilt_samples", "hold_samples"]

@@ -1,0 +1,56 @@
+"""The public data types of the simulated rig (docs/simulation.md;
+/work/shared-notes/sim-interface.md is the agreed interface)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from plancc.states import State
+
+OUTCOME_KINDS = ("rest", "fell_off", "jammed", "moving")
+
+
+@dataclass(frozen=True)
+class Physics:
+    """Physical parameters and engine settings of one trial.
+
+    mu, restitution: the part's friction coefficient and elasticity e; the
+    palms have 1.0 for both, and Chipmunk multiplies the two shapes' values,
+    so the contact has exactly mu and e.
+    calib_error: rad, constant error added to the commanded (psi_left,
+    psi_right): the servo miscalibration.
+    start_pos: where the part starts on its palm, 0 = as near the hinge as
+    it fits, 1 = as far out as it fits.
+    dt: physics step (s); iterations: solver iterations; settle_time: at
+    most this many simulated seconds after the trajectory ends for the part
+    to come to rest; seed: for anything random inside (nothing so far).
+    """
+
+    mu: float
+    restitution: float
+    calib_error: tuple[float, float] = (0.0, 0.0)
+    start_pos: float = 0.5
+    dt: float = 1e-3
+    iterations: int = 40
+    settle_time: float = 3.0
+    seed: int = 0
+
+
+class Outcome(NamedTuple):
+    """Result of one trial.
+
+    kind: one of OUTCOME_KINDS. state: plancc.states.State for "rest", else
+    None. t_end: simulated seconds. trace (record=True): rows (t, psi_left,
+    psi_right, x, y, theta) with the ACTUAL palm angles (commanded +
+    calib_error), (x, y) the part's CG in the world frame and theta its
+    rotation: a point p of the part file's frame is at
+    R(theta) @ (p - geom.cg) + (x, y).
+    """
+
+    kind: str
+    state: State | None
+    t_end: float
+    trace: np.ndarray | None
