@@ -155,3 +155,19 @@ def test_disagreement_is_an_overshoot(house, edge, phi):
     out = run(geom, rig, edge, phi)
     n = geom.n
     assert out.kind == "rest" and out.state == State((pred.state.edge + 1) % n, RIGHT)
+
+
+@pytest.mark.parametrize("edge, phi", [(0, 96), (1, 64), (2, 49), (3, 90), (4, 120)])
+def test_counterclockwise_from_the_right_palm(house, edge, phi):
+    """The mirror image (the house is symmetric: x -> -x maps a, b, c, d, e to
+    a, e, d, c, b): from the mirrored edge on the right palm a counterclockwise
+    tilt lands on the mirror of the clockwise case's edge, on the left palm."""
+    geom, rig, tilter = house
+    n = geom.n
+    start = State(-edge % n, RIGHT)
+    pred = tilter.outcome(effective_start(geom, start), math.radians(phi))
+    cw = tilter.outcome(effective_start(geom, State(edge, LEFT)), math.radians(phi))
+    assert pred.state == State(-cw.state.edge % n, LEFT)
+    s = tilt_samples(rig, math.radians(phi), "ccw", omega=OMEGA)
+    out = simulate(geom, rig, s, start, PHYSICS)
+    assert (out.kind, out.state) == ("rest", pred.state)
