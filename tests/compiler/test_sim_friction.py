@@ -7,7 +7,7 @@ free end is up (the part is pushed towards the hinge, the thesis' set-up:
 feasible"), just past the sticking angle atan(min(mu, mu_crit)). Within one
 simulated second it either slides (translates down the palm without turning)
 or rolls (turns about its downhill vertex, the left one on the right palm).
-Just below the sticking angle it stays put.
+0.25 degrees below the sticking angle it stays put, 0.25 degrees above it moves.
 """
 
 import math
@@ -34,7 +34,7 @@ TABLE_4_1 = {"a": (0.79, "slide", "roll"), "b": (1.27, "slide", "slide"),
 TABLE_4_3 = {0: (1.5, "slide", "slide"), 1: (0.67, "slide", "roll")}
 
 PAST = math.radians(2.0)     # how far past the sticking angle the palm is set
-BELOW = math.radians(2.0)    # ... and below it, for the sticking check
+ONSET = math.radians(0.25)   # the onset angle is checked to within this
 
 
 def load(name):
@@ -93,14 +93,17 @@ def test_thesis_slide_or_roll(part, side, mc_thesis, mu, expect):
     assert behaviour(rot, down, geom.size) == expect
 
 
-@pytest.mark.parametrize("part, side, mu", [("house", "a", 0.2), ("house", "c", 0.2),
-                                            ("house", "e", 0.9), ("rectangle-3x2", 1, 0.9)])
-def test_sticks_below_the_sticking_angle(part, side, mu):
+@pytest.mark.parametrize("part, side, mc_thesis, mu, expect", list(cases()))
+def test_onset_at_the_sticking_angle(part, side, mc_thesis, mu, expect):
+    """The part stays put ONSET below atan(min(mu, mu_crit)) and moves ONSET
+    above it (the shared notes measured +-0.25 degrees)."""
     geom, rig = load(part)
     edge = geom.edge_index(side)
-    tilt = sticking_angle(mu, float(mu_crit(geom)[RIGHT][edge])) - BELOW
-    rot, down, _ = run(geom, rig, edge, mu, tilt)
-    assert rot < 0.05 and down < 1e-3 * geom.size
+    onset = sticking_angle(mu, float(mu_crit(geom)[RIGHT][edge]))
+    rot, down, _ = run(geom, rig, edge, mu, onset - ONSET)
+    assert rot < 0.01 and down < 1e-3 * geom.size
+    rot, down, _ = run(geom, rig, edge, mu, onset + ONSET)
+    assert rot > 5.0 or down > 0.02 * geom.size
 
 
 def test_sliding_acceleration_is_coulombs():
