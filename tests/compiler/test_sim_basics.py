@@ -123,6 +123,9 @@ def test_rest_state_of_poses(house):
     assert rest_state(geom, rig, nu, x, y, th, PI / 2, 0.0) == State(1, RIGHT)
     assert rest_state(geom, rig, nu, x, y, th + math.radians(3), PI / 2, 0.0) is None
     assert rest_state(geom, rig, nu, x, y + 0.1, th, PI / 2, 0.0) is None
+    # carried by the palm it lies on, or squeezed against the other one
+    assert rest_state(geom, rig, nu, x, y, th, PI / 2, 0.0, {LEFT: 0.1, RIGHT: 0.9}) == State(1, RIGHT)
+    assert rest_state(geom, rig, nu, x, y, th, PI / 2, 0.0, {LEFT: 0.5, RIGHT: 0.5}) is None
     # beyond the free end: no support
     assert rest_state(geom, rig, nu, x + rig.palm_length, y, th, PI / 2, 0.0) is None
 

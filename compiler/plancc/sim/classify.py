@@ -7,7 +7,7 @@ distance) and to g, so the classification does not depend on the units:
 - at rest: |v| < REST_V * sqrt(g S) and |omega| < REST_W * sqrt(g / S),
   continuously for REST_HOLD seconds with the palms standing still;
 - flat on an edge: the edge's outward normal is within FLAT_ANGLE of the
-  palm's inward-pointing normal, and both its ends are within
+  palm surface's normal pointing into the palm, and both its ends are within
   FLAT_DIST * S of the palm's surface;
 - supported by that edge: the vertical through the CG meets the palm inside
   the part of the edge that lies on the palm (between hinge_gap/2 and
