@@ -155,3 +155,30 @@ def test_jammed_on_a_vertex(house):
     s = hold_samples(PI / 2 + 0.5, PI / 2 - 0.5, 1.5)
     out = simulate(geom, rig, s, State(0, LEFT), Physics(mu=0.3, restitution=0.0, start_pos=0.3))
     assert out.kind == "jammed" and out.state is None
+
+
+def test_units_do_not_matter(house):
+    """The same house in millimetres on the same rig in millimetres: the same trial."""
+    from plancc.geometry import part_geometry
+    geom, rig = house
+    geom_mm = part_geometry(np.array([[-2, 0], [2, 0], [2, 4], [0, 6], [-2, 4]]) * 10.0)
+    rig_mm = THESIS_RIG.in_units("mm")
+    phi = math.radians(100)
+    ph = Physics(mu=0.2, restitution=0.1, start_pos=0.3)
+    a = simulate(geom, rig, tilt_samples(rig, phi, "cw"), State(0, LEFT), ph, record=True)
+    b = simulate(geom_mm, rig_mm, tilt_samples(rig_mm, phi, "cw"), State(0, LEFT), ph, record=True)
+    assert (a.kind, a.state) == (b.kind, b.state) == ("rest", State(1, RIGHT))
+    assert b.t_end == pytest.approx(a.t_end, abs=0.05)
+    assert np.allclose(b.trace[-1, 3:5], 10.0 * a.trace[-1, 3:5], atol=0.5)
+
+
+def test_through_a_wide_hinge_gap(house):
+    """A gap wider than the part: it slides down the V and drops through."""
+    from dataclasses import replace
+    geom, rig = house
+    wide = replace(rig, hinge_gap=10.0)
+    s = hold_samples(PI / 2 + 0.7, PI / 2 - 0.7, 3.0)
+    out = simulate(geom, wide, s, State(0, LEFT), Physics(mu=0.2, restitution=0.0, start_pos=0.2),
+                   record=True)
+    assert out.kind == "fell_off" and out.t_end < 3.0
+    assert out.trace[-1, 4] < 0.0      # below the hinge, not over a free end
