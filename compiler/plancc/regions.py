@@ -63,7 +63,22 @@ def _contact_vertex(r: np.ndarray, phi: float) -> int:
     return int(np.argmax(r @ n))
 
 
-def _left_tilt_range(r: np.ndarray, edge: int, phi: float) -> tuple[float, float, int] | None:
+def _tied_contact_vertices(r: np.ndarray, phi: float, tie: float) -> list[int]:
+    """The vertex touching the far palm (as _contact_vertex) and, where that
+    palm is within angle `tie` (rad) of parallel to a hull edge at it, the
+    other end of that edge: both touch (a two-edge contact)."""
+    n = np.array([math.sin(phi), math.cos(phi)])
+    k = _contact_vertex(r, phi)
+    out = [k]
+    for j in ((k - 1) % len(r), (k + 1) % len(r)):
+        d = r[k] - r[j]
+        if abs(float(d @ n)) <= tie * math.hypot(d[0], d[1]):
+            out.append(j)
+    return out
+
+
+def _left_tilt_range(r: np.ndarray, edge: int, phi: float,
+                     k: int | None = None) -> tuple[float, float, int] | None:
     """Stable range [delta_lo, delta_hi] of the palm tilt delta = beta_max - beta.
 
     Closed form of the containment test: with delta the clockwise tilt of the
@@ -73,9 +88,10 @@ def _left_tilt_range(r: np.ndarray, edge: int, phi: float) -> tuple[float, float
     w_right*u + tau_k >= 0 and w_left*u - tau_k >= 0, where
     u = S/lambda_k = sin(phi) cot(delta) + cos(phi) falls monotonically
     from +inf (delta = 0) to 0 (delta = pi - phi, far palm horizontal).
+    `k` forces the vertex touching the far palm (default: _contact_vertex).
     """
     nv = len(r)
-    k = _contact_vertex(r, phi)
+    k = _contact_vertex(r, phi) if k is None else k
     w_left = -r[edge, 0]
     w_right = r[(edge + 1) % nv, 0]
     # torque about the CG of the far palm's push -n(phi) at vertex k
@@ -122,12 +138,12 @@ def beta_interval(geom: PartGeometry, state: State, phi: float) -> BetaInterval 
     return BetaInterval(phi, lo, hi, int(mirror_indices(geom.n)[k]) if mirrored else k)
 
 
-def _beta_range(r: np.ndarray, edge: int, phi: float, mirrored: bool):
+def _beta_range(r: np.ndarray, edge: int, phi: float, mirrored: bool, k: int | None = None):
     """(beta_lo, beta_hi, touching vertex in the frame r) of a state resting
     on `edge` of the (possibly mirrored) frame r, or None."""
     if not 0.0 < phi < math.pi:
         return None
-    got = _left_tilt_range(r, edge, phi)
+    got = _left_tilt_range(r, edge, phi, k)
     if got is None:
         return None
     d_lo, d_hi, k = got
@@ -220,3 +236,19 @@ class ShadowCache:
         edge = state.edge if left else mirror_edge(self.geom.n, state.edge)
         got = _beta_range(self.frames[state.palm][state.edge], edge, phi, not left)
         return None if got is None else got[:2]
+
+    def contact_intervals(self, state: State, phi: float, tie: float) -> list:
+        """interval(state, phi) for each vertex that touches the far palm: one
+        unless that palm is within `tie` (rad) of parallel to a hull edge,
+        when both ends of that edge touch and each gives its own interval
+        (None where empty; the interval() one first)."""
+        left = state.palm == LEFT
+        edge = state.edge if left else mirror_edge(self.geom.n, state.edge)
+        r = self.frames[state.palm][state.edge]
+        if not 0.0 < phi < math.pi:
+            return [None]
+        out = []
+        for k in _tied_contact_vertices(r, phi, tie):
+            got = _beta_range(r, edge, phi, not left, k)
+            out.append(None if got is None else got[:2])
+        return out

@@ -16,6 +16,13 @@ tilt acts as on that edge). This module follows the part the whole way:
    a stable equilibrium at that pose;
 3. repeat from that state until the tilt ends.
 
+At a degenerate opening (a cut of the shadow, Theorem 6) the far palm is
+flush with a hull edge while the part rests on its state's edge: a two-edge
+contact, which is also a state of the other palm. That pose is met first
+whichever way the part turns, both ends of the flush edge can carry the far
+palm's push (regions.ShadowCache.contact_intervals), and when the edge is
+only nearly flush the rotation probe stays inside the small gap to it.
+
 Everything is in the cone frame: hinge at the origin, left palm along angle
 (pi + phi)/2, right palm along (pi - phi)/2; the tilt beta turns gravity, so
 the potential of the part at orientation alpha is c(alpha) . (sin b, cos b),
@@ -36,6 +43,7 @@ from plancc.states import LEFT, RIGHT, State
 
 _EPS_BETA = 1e-9     # how far past the loss of stability the direction is probed
 _EPS_ALPHA = 1e-7    # rotation probe (rad)
+_TIE_ALPHA = 1e-12   # edge-flat poses this close (rad) are the same pose
 SLIVER = 1e-6        # bands narrower than this (rad) are not real
 SNAP = 1e-7          # a change this close to a Lemma-9 breakpoint is at it
 
@@ -153,12 +161,16 @@ class Tilter:
 
         def interval(x: State):
             if x not in ivs:
-                ivs[x] = self.shadows.interval(x, phi)
+                ivs[x] = _merged(self.shadows.contact_intervals(x, phi, _TIE_ALPHA))
             return ivs[x]
 
         def stable_at(x: State, b: float) -> bool:
             iv = interval(x)
             return iv is not None and iv[0] - 1e-9 <= b <= iv[1] + 1e-9
+
+        def holds_past(x: State, b: float) -> bool:
+            iv = interval(x)
+            return ((iv[0] if cw else iv[1]) - b) * sign > 0
 
         flush_all = np.concatenate([flush[LEFT], flush[RIGHT]])
         for _ in range(4 * self.geom.n + 16 if max_steps is None else max_steps):
@@ -170,13 +182,29 @@ class Tilter:
                 return TiltResult(cur, sliding, tuple(path), tuple(falls))
             beta = loss + sign * _EPS_BETA
             a0 = float(flush[cur.palm][cur.edge])
-            e_plus, e_minus = self._potentials(np.array([a0 + _EPS_ALPHA, a0 - _EPS_ALPHA]),
+            # Near an opening where another edge is (almost) flat on the far
+            # palm at this very pose, the potential has a second kink within
+            # _EPS_ALPHA of a0: probe inside it, or the probe straddles it
+            # and can point uphill. Closer than _TIE_ALPHA it is the same pose
+            # (a two-edge contact), met first whichever way the part turns.
+            gap = np.mod(flush_all - a0, 2 * math.pi)
+            gap = np.minimum(gap, 2 * math.pi - gap)
+            gap[cur.edge + (0 if cur.palm == LEFT else self.geom.n)] = math.inf
+            near = float(gap.min())
+            probe = _EPS_ALPHA if near < _TIE_ALPHA else min(_EPS_ALPHA, 0.5 * near)
+            e_plus, e_minus = self._potentials(np.array([a0 + probe, a0 - probe]),
                                                o_l, o_r, m_inv, beta)
             turn = 1.0 if e_plus < e_minus else -1.0
             # every other edge-flat pose, in the order the rotation meets them
-            order = np.argsort(np.mod(turn * (flush_all - a0), 2 * math.pi), kind="stable")
+            ahead = np.mod(turn * (flush_all - a0), 2 * math.pi)
+            ahead[gap < _TIE_ALPHA] = 0.0
+            order = np.argsort(ahead, kind="stable")
+            # (at a two-edge contact the other state only holds the part if
+            # it stays stable beyond beta: when both lose stability at the same
+            # tilt, the pose does, and the part rotates away)
             stable = (self.states[i] for i in order
-                      if self.states[i] != cur and stable_at(self.states[i], beta))
+                      if self.states[i] != cur and stable_at(self.states[i], beta)
+                      and (gap[i] >= _TIE_ALPHA or holds_past(self.states[i], beta)))
             nxt = next(stable, None)
             if overshoot == len(falls) and nxt is not None:
                 nxt = next(stable, nxt)
@@ -214,6 +242,26 @@ class Tilter:
         r = self.r @ rotation(fall.alpha_from).T
         c = m_inv @ -np.array([np.max(r @ o_l), np.max(r @ o_r)])
         return e_from, e_to, barrier, float(c @ c)
+
+
+def _merged(ivs: list):
+    """The stable interval of a state from regions.ShadowCache.contact_intervals:
+    at a two-edge contact (the far palm flush with an edge too) the part is
+    held while either end of that edge can carry the far palm's push, so the
+    intervals of both are joined (they overlap when both are stable ones);
+    otherwise, or if they do not overlap, the first (the usual one)."""
+    first = ivs[0]
+    if len(ivs) == 1:
+        return first
+    got = sorted(iv for iv in ivs if iv is not None)
+    if not got:
+        return None
+    lo, hi = got[0]
+    for a, b in got[1:]:
+        if a > hi + 1e-12:
+            return first
+        hi = max(hi, b)
+    return (lo, hi)
 
 
 def tilt_outcome(geom: PartGeometry, state: State, phi: float) -> TiltResult:
