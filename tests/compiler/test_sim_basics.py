@@ -106,6 +106,20 @@ def test_start_pose(house):
 
 
 @pytest.mark.parametrize("palm", [LEFT, RIGHT])
+def test_start_pose_in_a_reflex_cone(house, palm):
+    """A nearly flat cone opened past pi by a servo error: the other palm drops
+    away and is not in the way (it once made the start 'not fit')."""
+    geom, rig = house
+    err = math.radians(5.0)
+    psi_l, psi_r = (PI, 1e-3 - err) if palm == LEFT else (PI - 1e-3 + err, 0.0)
+    x, y, th = start_pose(geom, rig, State(0, palm), psi_l, psi_r, 0.0)
+    pts = (geom.hull - geom.cg) @ rotation(th).T + (x, y)
+    psi = psi_l if palm == LEFT else psi_r
+    u = np.array([math.cos(psi), math.sin(psi)])
+    assert (pts @ u).min() == pytest.approx(rig.hinge_gap / 2, abs=0.01)  # at the hinge end
+
+
+@pytest.mark.parametrize("palm", [LEFT, RIGHT])
 @pytest.mark.parametrize("edge", range(5))
 def test_rest_on_level_palm(house, palm, edge):
     geom, rig = house

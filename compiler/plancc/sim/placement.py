@@ -52,7 +52,9 @@ def start_pose(geom: PartGeometry, rig: Rig, state: State, psi_left: float,
     # (s u + lift n_in + r_k) . n_o >= clear for all k, linear in s
     un = float(u @ n_o)
     c0 = float(np.min(r @ n_o)) + lift * float(n_in @ n_o)
-    if un > 1e-9:             # (for a flat cone, phi = pi, the other palm is not in the way)
+    # (in a flat or reflex cone, psi_L - psi_R >= pi, which a servo error can make
+    # of a nearly flat one, the other palm is not in the way)
+    if un > 1e-9 and psi_left - psi_right < math.pi - 1e-9:
         s_lo = max(s_lo, (clear - c0) / un)
     if s_lo > s_hi:
         raise ValueError(f"the part does not fit on the {state.palm} palm at this pose "
