@@ -14,12 +14,13 @@ from plancc import __version__
 from plancc.cli_compile import add_compile_parser, nonnegative_number
 from plancc.cli_flash import add_flash_parser
 from plancc.cli_plan import add_show_parser, add_trajectory_parser
+from plancc.cli_verify import add_verify_parser
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanccError
 
 DEFAULT_MU_MAX = 0.2  # the thesis' air table (§5.2.1)
 # planning model name -> transition model (plancc.transitions.MODELS)
 TRANSITION_MODEL = {"robust": "quasistatic", "thesis": "lemma9"}
-COMMANDS = ("analyze", "compile", "show", "trajectory", "flash")
+COMMANDS = ("analyze", "compile", "show", "trajectory", "flash", "verify")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,6 +53,7 @@ def _build_parser() -> argparse.ArgumentParser:
     add_show_parser(sub)
     add_trajectory_parser(sub)
     add_flash_parser(sub)
+    add_verify_parser(sub)
     return p
 
 
