@@ -41,13 +41,13 @@ from __future__ import annotations
 
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 
 from plancc import trajectory as tr
+from plancc.errors import PlanccError
 from plancc.states import LEFT, RIGHT, State
 
 DEFAULT_RATE_HZ = 200.0        # trajectory samples per second handed to the simulator
@@ -300,13 +300,24 @@ def observe_steps(setup: Setup, outcome) -> tuple:
 
 # ---------------------------------------------------------------- running
 
+class TrialFailed(PlanccError):
+    """The simulator raised an exception in a trial (a bug there or here). The
+    message names the trial and its parameters, so it can be run again alone."""
+
+
 def run_trial(setup: Setup, p: TrialParams, backend, keep_trace: bool = False) -> TrialResult:
     phys = backend.Physics(mu=p.mu, restitution=p.restitution, calib_error=p.calib_error,
                            start_pos=p.start_pos, dt=setup.physics.dt,
                            iterations=setup.physics.iterations,
                            settle_time=setup.physics.settle_time, seed=p.seed)
-    o = backend.simulate(setup.geom, setup.rig, setup.samples, p.start, phys, record=True,
-                         record_every=setup.record_every)
+    try:
+        o = backend.simulate(setup.geom, setup.rig, setup.samples, p.start, phys, record=True,
+                             record_every=setup.record_every)
+    except Exception as e:  # noqa: BLE001 - reported with the trial's parameters
+        raise TrialFailed(f"plancc verify: trial {p.index} (start {p.start.edge}:{p.start.palm}, "
+                          f"start_pos {p.start_pos:.6g}, mu {p.mu:.6g}, e {p.restitution:.6g}, "
+                          f"calib_error {p.calib_error[0]:.6g}, {p.calib_error[1]:.6g} rad, seed {p.seed}): "
+                          f"the simulator failed: {type(e).__name__}: {e}") from None
     observed = observe_steps(setup, o)
     return TrialResult(p.index, o.kind, o.state, float(o.t_end), observed,
                        o.trace if keep_trace else None)
@@ -316,10 +327,15 @@ _WORKER: dict = {}
 
 
 def _worker_init(setup, backend):
+    import signal
+
+    # Ctrl-C is the parent's to handle: it stops the pool (terminates the workers)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _WORKER["setup"], _WORKER["backend"] = setup, backend
 
 
-def _worker_run(chunk, keep_first: bool):
+def _worker_run(task):
+    chunk, keep_first = task
     setup, backend = _WORKER["setup"], _WORKER["backend"]
     return [run_trial(setup, p, backend, keep_trace=keep_first and p.index == 0) for p in chunk]
 
@@ -328,7 +344,7 @@ def _mp_context():
     import multiprocessing as mp
 
     # fork: the setup and the backend (possibly a test's fake) are inherited, not pickled
-    return mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    return mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
 
 
 def run_trials(setup: Setup, params: Sequence[TrialParams], backend, jobs: int | None = None,
@@ -336,7 +352,8 @@ def run_trials(setup: Setup, params: Sequence[TrialParams], backend, jobs: int |
                ) -> list[TrialResult]:
     """Run the trials on `jobs` processes (default os.cpu_count(); 1: in this
     process); results in trial order whatever order they finish in.
-    `progress(k)` is called with the number of trials finished so far."""
+    `progress(k)` is called with the number of trials finished so far. On an
+    exception (a failing trial, Ctrl-C) the workers are terminated."""
     params = list(params)
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(params) or 1))
     results: list[TrialResult | None] = [None] * len(params)
@@ -350,21 +367,15 @@ def run_trials(setup: Setup, params: Sequence[TrialParams], backend, jobs: int |
                 progress(done)
         return results
     size = max(1, math.ceil(len(params) / (jobs * 20)))
-    chunks = [params[i:i + size] for i in range(0, len(params), size)]
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context(), initializer=_worker_init,
-                             initargs=(setup, backend)) as ex:
-        futs = [ex.submit(_worker_run, c, keep_first_trace) for c in chunks]
-        try:
-            for f in as_completed(futs):
-                for r in f.result():
-                    results[pos[r.index]] = r
-                    done += 1
-                if progress:
-                    progress(done)
-        except BaseException:
-            for f in futs:
-                f.cancel()
-            raise
+    tasks = [(params[i:i + size], keep_first_trace) for i in range(0, len(params), size)]
+    with _mp_context().Pool(jobs, initializer=_worker_init, initargs=(setup, backend)) as pool:
+        # leaving the block terminates the workers, also on an exception
+        for chunk in pool.imap_unordered(_worker_run, tasks):
+            for r in chunk:
+                results[pos[r.index]] = r
+                done += 1
+            if progress:
+                progress(done)
     return results
 
 

@@ -8,6 +8,7 @@ import importlib.util
 import io
 import json
 import math
+import multiprocessing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -688,3 +689,18 @@ def test_verify_end_to_end_with_the_simulator(capsys):
     assert all(len(t["observed"]) == 3 for t in r["trial_list"])
     # nominal conditions: the plan should work (the planner's model says it does)
     assert r["success"] >= 3, json.dumps(r["trial_list"], indent=1)
+
+
+def test_a_failing_simulator_names_the_trial(setups):
+    _part, _rig, plan, su = setups["house-known-a-to-e"]
+
+    class Broken(FakeSim):
+        def simulate(self, *a, **k):
+            raise ValueError("no room for the part")
+
+    params = vf.trial_params(vf.draw_uniforms(1, 4), [plan.start], (0.1, 0.1), (0.1, 0.1), 0.0)
+    for jobs in (1, 2):
+        with pytest.raises(vf.TrialFailed, match=r"trial \d \(start 0:left, .*ValueError: no room") as ei:
+            vf.run_trials(su, params, Broken(su), jobs=jobs)
+        assert ei.value.exit_code == EXIT_INTERNAL
+        assert multiprocessing.active_children() == []   # the workers were stopped
