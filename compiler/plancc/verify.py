@@ -67,8 +67,10 @@ UNIFORMS = 7
 # Outcome classes of a trial, in report order.
 SUCCESS, WRONG_STATE = "success", "wrong_state"
 CLASSES = (SUCCESS, WRONG_STATE, "fell_off", "jammed", "moving")
-# An intermediate observation that is no state: not lying flat on one edge on one palm.
-UNSETTLED = "unsettled"
+# Intermediate observations that are no state (not lying flat on one edge of one palm):
+# still moving, or still (wedged, on a vertex, caught in the gap). The same words as
+# plancc.sim's outcome kinds, meaning "at that moment".
+MOVING, JAMMED = "moving", "jammed"
 
 CALIB_MODES = ("uniform", "sign")
 
@@ -77,6 +79,11 @@ CALIB_MODES = ("uniform", "sign")
 # the edge within POSE_ANGLE_TOL of parallel to it.
 POSE_HEIGHT_TOL = 0.05
 POSE_ANGLE_TOL = math.radians(8.0)
+# A pose that is no state counts as still (JAMMED) if between the two trace rows
+# before the step's end the CG moved slower than POSE_STILL_V * sqrt(g S) and the
+# part turned slower than POSE_STILL_W * sqrt(g / S) (S the part's size).
+POSE_STILL_V = 0.02
+POSE_STILL_W = 0.02
 
 
 # ---------------------------------------------------------------- statistics
@@ -199,7 +206,7 @@ class TrialResult(NamedTuple):
     kind: str                 # the simulator's outcome kind (plancc.sim OUTCOME_KINDS)
     state: State | None       # for "rest"
     t_end: float
-    observed: tuple           # per step: a State, UNSETTLED, or an outcome kind
+    observed: tuple           # per step: a State, MOVING or JAMMED, or an outcome kind
     trace: np.ndarray | None = None
 
 
@@ -281,10 +288,24 @@ def classify_pose(geom, rig, row) -> State | None:
     return found[0] if len(found) == 1 else None
 
 
+def still(geom, rig, row0, row1) -> bool:
+    """Whether the part hardly moved between two trace rows (POSE_STILL_V, _W)."""
+    dt = float(row1[0] - row0[0])
+    if dt <= 0:
+        return False
+    s, g = geom.size, rig.gravity
+    v = math.hypot(float(row1[3] - row0[3]), float(row1[4] - row0[4])) / dt
+    w = abs(float(row1[5] - row0[5])) / dt
+    return v < POSE_STILL_V * math.sqrt(g * s) and w < POSE_STILL_W * math.sqrt(g / s)
+
+
 def observe_steps(setup: Setup, outcome) -> tuple:
-    """Per step what the part was doing at the end of the step's dwell: a
-    State, UNSETTLED, or, once the simulation has ended (the part fell off),
-    the outcome's kind. The last step is the simulator's final outcome."""
+    """Per step what the part was doing at the end of the step's dwell (the
+    last trace row at or before it): the State whose edge lies flat on its
+    palm (classify_pose: geometric, so the part may also lean on the other
+    palm, as in the thesis' equivalence regions); if none, MOVING or JAMMED
+    (`still`); once the simulation has ended (the part fell off), the
+    outcome's kind. The last step is the simulator's final outcome."""
     trace = outcome.trace
     out = []
     last = len(setup.step_ends) - 1
@@ -293,8 +314,11 @@ def observe_steps(setup: Setup, outcome) -> tuple:
             out.append(outcome.state if outcome.kind == "rest" else outcome.kind)
             continue
         k = int(np.searchsorted(trace[:, 0], t + 1e-9, side="right")) - 1
-        st = classify_pose(setup.geom, setup.rig, trace[max(k, 0)])
-        out.append(UNSETTLED if st is None else st)
+        k = max(k, 0)
+        st = classify_pose(setup.geom, setup.rig, trace[k])
+        if st is None:
+            st = JAMMED if k > 0 and still(setup.geom, setup.rig, trace[k - 1], trace[k]) else MOVING
+        out.append(st)
     return tuple(out)
 
 

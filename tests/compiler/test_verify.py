@@ -326,6 +326,24 @@ def test_observe_steps(setups):
     assert o.kind == "fell_off"
     obs = vf.observe_steps(su, o)
     assert obs[0] == min(su.expected[start][0]) and obs[1:] == ("fell_off",) * (len(obs) - 1)
+    # not flat on a palm at the end of step 1: still -> jammed, else moving
+    g = part.geometry
+    t1 = su.step_ends[0]
+    row = np.array(o.trace[np.searchsorted(o.trace[:, 0], t1 + 1e-9) - 1])
+    row[4] += 0.5 * g.size                                # lifted off the palm
+    before = row.copy()
+    before[0] -= 0.02
+    later = row.copy()
+    later[0] = t1 + 1.0                                     # the trace goes on after step 1
+    o2 = o._replace(trace=np.array([o.trace[0], before, row, later]), kind="rest", state=plan.goal)
+    assert vf.observe_steps(su, o2)[0] == "jammed"
+    before[4] -= 0.1 * g.size                              # it moved 0.1 S in 20 ms
+    o3 = o2._replace(trace=np.array([o.trace[0], before, row, later]))
+    assert vf.observe_steps(su, o3)[0] == "moving"
+    before[4] += 0.1 * g.size
+    before[5] -= 0.2                                       # it turned 0.2 rad in 20 ms
+    o4 = o2._replace(trace=np.array([o.trace[0], before, row, later]))
+    assert vf.observe_steps(su, o4)[0] == "moving"
     # no trace: every step is the outcome
     assert vf.observe_steps(su, o._replace(trace=None)) == ("fell_off",) * len(obs)
 
@@ -447,7 +465,7 @@ def test_first_divergence():
     exp = [frozenset([a, b]), frozenset([c]), frozenset([a])]
     assert vf.first_divergence((a, c, a), exp) is None
     assert vf.first_divergence((c, c, a), exp) == 0
-    assert vf.first_divergence((b, "unsettled", a), exp) == 1
+    assert vf.first_divergence((b, "moving", a), exp) == 1
     from plancc.explain import UNMODELLED
     assert vf.first_divergence((c, b, a), [frozenset([UNMODELLED]), frozenset([b]), exp[2]]) is None
 
