@@ -202,6 +202,35 @@ def text_report(doc: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+GIF_FPS = 25.0
+
+
+def gif_rows(trace, fps: float = GIF_FPS):
+    """The trace rows nearest to every 1/fps s of simulated time, and the last
+    one: played at fps, the animation runs in real time."""
+    import numpy as np
+
+    t = np.asarray(trace)[:, 0]
+    idx = np.searchsorted(t, np.arange(0.0, t[-1], 1.0 / fps) - 1e-9)
+    idx = np.unique(np.append(np.clip(idx, 0, len(t) - 1), len(t) - 1))
+    return np.asarray(trace)[idx]
+
+
+def _write_animation(write_gif, part, rig, trace, path, title):
+    """write_gif(geom, rig, trace, path) as agreed; fps, outline and title too
+    if this write_gif takes them."""
+    import inspect
+
+    try:
+        accepted = inspect.signature(write_gif).parameters
+    except (TypeError, ValueError):
+        accepted = {}
+    extra = {k: v for k, v in (("fps", GIF_FPS), ("outline", part.vertices), ("title", title))
+             if k in accepted}
+    rows = gif_rows(trace) if "fps" in extra else trace
+    write_gif(part.geometry, rig, rows, path, **extra)
+
+
 def run_verify(args) -> int:
     from plancc.cli_plan import _Output, _load
     from plancc.explain import check_fingerprint, plan_analysis, propagate, start_set
@@ -282,7 +311,8 @@ def run_verify(args) -> int:
         if first_trace is None:
             raise MissingComponent("plancc verify: --gif: the simulator returned no trace for the first trial")
         try:
-            write_gif(geom, rig, first_trace, args.gif)
+            _write_animation(write_gif, part, rig, first_trace, args.gif,
+                             f"{part.name}, trial 0")
         except OSError as ex:
             raise ArgumentError(args.gif, "", f"cannot write: {ex.strerror or ex}") from None
     with _Output(args.output) as out:

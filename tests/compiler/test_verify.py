@@ -608,6 +608,29 @@ def test_cli_gif(capsys, monkeypatch, fake_backend, tmp_path):
     assert code == 0, err
     (n, shape, path), = got
     assert n == 5 and shape[1] == 6 and shape[0] > 10 and path == str(tmp_path / "a.gif")
+    # a writer that takes fps gets the rows at that rate of simulated time, and a title
+    seen = {}
+
+    def writer(geom, rig, trace, path, fps=10.0, *, outline=None, title=None):
+        seen.update(trace=trace, fps=fps, outline=outline, title=title)
+
+    monkeypatch.setattr(cli_verify, "load_gif_writer", lambda: writer)
+    code, out, err = run(capsys, *args_for("house-known-a-to-e"), "--trials", "2", "--jobs", "1",
+                         "--gif", tmp_path / "a.gif", "--quiet")
+    assert code == 0, err
+    assert seen["fps"] == cli_verify.GIF_FPS and seen["title"] == "house, trial 0"
+    assert len(seen["outline"]) == 5
+    dt = np.diff(seen["trace"][:, 0])
+    assert np.allclose(dt[:-1], 1 / cli_verify.GIF_FPS, atol=0.011)   # the fake records every 20 ms
+
+
+def test_gif_rows():
+    t = np.arange(0, 10.001, 0.02)
+    trace = np.column_stack([t] + [t * k for k in range(1, 6)])
+    rows = cli_verify.gif_rows(trace, 25.0)
+    assert rows[0, 0] == 0 and rows[-1, 0] == pytest.approx(10.0)
+    assert np.allclose(np.diff(rows[:, 0]), 0.04)
+    assert len(cli_verify.gif_rows(trace[:1], 25.0)) == 1
 
 
 def test_cli_gif_without_the_drawing_module(capsys, fake_backend, tmp_path):
@@ -722,3 +745,13 @@ def test_a_failing_simulator_names_the_trial(setups):
             vf.run_trials(su, params, Broken(su), jobs=jobs)
         assert ei.value.exit_code == EXIT_INTERNAL
         assert multiprocessing.active_children() == []   # the workers were stopped
+
+
+@pytest.mark.skipif(importlib.util.find_spec("plancc.sim") is None or importlib.util.find_spec("plancc.draw") is None,
+                    reason="needs plancc.sim and plancc.draw (issue 6), not merged yet")
+def test_verify_gif_end_to_end(capsys, tmp_path):
+    gif = tmp_path / "trial0.gif"
+    code, out, err = run(capsys, *args_for("house-known-a-to-e"), "--trials", "1", "--jobs", "1",
+                         "--quiet", "--gif", gif)
+    assert code == 0, err
+    assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
