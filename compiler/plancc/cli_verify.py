@@ -157,10 +157,10 @@ def _divergence_lines(run: dict) -> list[str]:
     for s in run["steps"]:
         if not s["first_divergences"]:
             continue
-        tr = "; ".join(f"{t['from']} -> {t['to']} {t['count']}" for t in s["transitions"][:4])
+        tr = "; ".join(f"{t['from']} -> {t['to']} {t['count']} (expected {', '.join(t['expected'])})"
+                       for t in s["transitions"][:4])
         more = "; …" if len(s["transitions"]) > 4 else ""
-        lines.append(f"  step {s['step']:>2} {s['kind']:<18} {s['first_divergences']:>5} trials: "
-                     f"{tr}{more} (expected {{{', '.join(s['expected'])}}})")
+        lines.append(f"  step {s['step']:>2} {s['kind']:<18} {s['first_divergences']:>5} trials: {tr}{more}")
     if not lines:
         return ["every trial stayed in the expected states at every step"]
     head = "first step at which the part left the expected states (state before -> after):"
@@ -185,6 +185,9 @@ def text_report(doc: dict) -> str:
     if not s["calib_sweep"]:
         run = doc["runs"][0]
         lines += _run_line(run)
+        if len(run["by_start"]) > 1:
+            lines.append("  by start state: " + ", ".join(f"{k} {v['success']}/{v['trials']}"
+                                                         for k, v in sorted(run["by_start"].items())))
         lines += _divergence_lines(run)
     else:
         lines += ["", "calibration error per servo (±, random sign) against success "

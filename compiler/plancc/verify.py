@@ -430,6 +430,10 @@ def _label(x, names) -> str:
     return str(x)
 
 
+def _labels(states, names) -> list[str]:
+    return [s.label(names) if s.edge >= 0 else "?" for s in sorted(states)]
+
+
 def summarize(setup: Setup, params: Sequence[TrialParams], results: Sequence[TrialResult],
               trial_list: bool = True) -> dict:
     """The report of one Monte-Carlo run (docs/cli.md, "plancc verify"): the
@@ -461,7 +465,9 @@ def summarize(setup: Setup, params: Sequence[TrialParams], results: Sequence[Tri
             div_count[k] += 1
             before = p.start if k == 0 else r.observed[k - 1]
             key = (_label(before, names), _label(r.observed[k], names))
-            div_trans[k][key] = div_trans[k].get(key, 0) + 1
+            ent = div_trans[k].setdefault(key, [0, set()])
+            ent[0] += 1
+            ent[1] |= exp[k]
             if c == SUCCESS:
                 recovered += 1
         if trial_list:
@@ -481,10 +487,11 @@ def summarize(setup: Setup, params: Sequence[TrialParams], results: Sequence[Tri
         exp_i = sorted(set().union(*(setup.expected[s][i] for s in tried))) if tried else []
         steps.append({
             "step": i + 1, "kind": setup.step_kinds[i], "t_end": setup.step_ends[i],
-            "expected": [s.label(names) if s.edge >= 0 else "?" for s in exp_i],
+            "expected": _labels(exp_i, names),
             "first_divergences": div_count[i],
-            "transitions": [{"from": a, "to": b, "count": m}
-                            for (a, b), m in sorted(div_trans[i].items(), key=lambda kv: (-kv[1], kv[0]))],
+            "transitions": [{"from": a, "to": b, "count": m, "expected": _labels(ex, names)}
+                            for (a, b), (m, ex) in sorted(div_trans[i].items(),
+                                                          key=lambda kv: (-kv[1][0], kv[0]))],
         })
     ok = counts[SUCCESS]
     lo, hi = wilson_interval(ok, n) if n else (0.0, 1.0)

@@ -421,6 +421,13 @@ def test_summary_counts_what_the_fake_did(setups, case):
     trans = {(t["from"], t["to"]): t["count"] for t in steps[1]["transitions"]}
     assert sum(trans.values()) == steps[1]["first_divergences"]
     assert sum(v for (a, b), v in trans.items() if b == "fell_off") == want["fell_off"]
+    # each transition's expected set: the model's, for the trials that made it (from their starts)
+    tl = doc["trial_list"]
+    for t in steps[1]["transitions"]:
+        group = [p for p, x in zip(params, tl) if x["first_divergence_step"] == 2
+                 and (x["observed"][0], x["observed"][1]) == (t["from"], t["to"])]
+        assert len(group) == t["count"]
+        assert t["expected"] == [s.label(names) for s in sorted(set().union(*(su.expected[p.start][1] for p in group)))]
     tried = {p.start for p in params}
     assert steps[0]["expected"] == [x.label(names) for x in sorted(set().union(*(su.expected[s][0] for s in tried)))]
     # the trial list
@@ -559,7 +566,16 @@ def test_cli_text_report(capsys, fake_backend):
     assert "mu 0.1..0.2, e 0.2..0.3, calibration error ±5 deg per servo (uniform)" in out
     assert "Wilson 95%" in out and "wrong state" in out and "fell off" in out
     assert "first step at which the part left the expected states" in out
-    assert "step  2 SQUEEZE_HOLD_RIGHT" in out
+    assert "step  2 SQUEEZE_HOLD_RIGHT" in out and "(expected b:right)" in out
+    assert "by start state" not in out   # one start
+
+
+def test_cli_text_report_by_start(capsys, fake_backend):
+    code, out, err = run(capsys, *args_for("rectangle-homing-a-left"), "--trials", "20", "--jobs", "1", "--quiet")
+    assert code == 0 and "goal a:left, c:left (modulo symmetry: plan)" in out
+    line = next(x for x in out.splitlines() if x.startswith("  by start state: "))
+    pairs = [p.split() for p in line.split(": ", 1)[1].split(", ")]
+    assert sum(int(n.split("/")[1]) for _s, n in pairs) == 20
 
 
 def test_cli_progress_on_a_terminal(monkeypatch, capsys, fake_backend):
