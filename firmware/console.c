@@ -1,6 +1,12 @@
 /* The line console (docs/console.md): one command per line, replies `ok`
  * or `error:<code> <text>`, Grbl habits. Lines are split into tokens in
- * place; numbers are parsed as fixed point (no floating point, no libc). */
+ * place; numbers are parsed as fixed point (no floating point, no libc).
+ *
+ * Small code for the Uno's 16 KB: the words are looked up in packed ROM
+ * lists ("a\0b\0...\0"), every command returns an error code that one place
+ * answers (`ok` or `error:...`), and the replies are printed from ROM
+ * format strings (pr) whose control bytes format one argument each. */
+#include <stdarg.h>
 #include "errors.h"
 #include "fw.h"
 #include "fw_port.h"
@@ -8,29 +14,42 @@
 #include "kin.h"
 
 #define MAX_TOKENS 6u
+#define R_DONE 0xFFu /* the command has answered itself */
+#define NONE 0xFFu   /* lookup: not in the list */
 
 /* ---- parsing ---------------------------------------------------------- */
 
-static char lower(char c) { return (c >= 'A' && c <= 'Z') ? (char)(c - 'A' + 'a') : c; }
-
-/* Does the (lower-case) token equal a ROM string? */
-static uint8_t tok_is(const char *tok, const char *rom)
+/* The index of tok in a packed ROM list of words, NONE if it is not there
+ * (or tok is NULL). */
+static uint8_t lookup(const char *tok, const char *list)
 {
-    uint8_t c;
+    uint8_t i = 0, c;
     if (!tok)
-        return 0;
-    while ((c = fw_rom_byte(rom)) != 0u) {
-        if ((uint8_t)*tok != c)
-            return 0;
-        tok++;
-        rom++;
+        return NONE;
+    while (fw_rom_byte(list) != 0u) {
+        const char *t = tok;
+        while ((c = fw_rom_byte(list)) != 0u && c == (uint8_t)*t) {
+            list++;
+            t++;
+        }
+        if (c == 0u && *t == '\0')
+            return i;
+        while (fw_rom_byte(list++) != 0u)
+            ;
+        i++;
     }
-    return *tok == '\0';
+    return NONE;
 }
 
+static const char w_channels[] FW_ROM = "left\0right\0";
+
+/* HAL_PWM_LEFT (0) / HAL_PWM_RIGHT (1), or NONE */
+static uint8_t channel_of(const char *tok) { return lookup(tok, w_channels); }
+
 /* Parse "[+-]digits[.digits]" as an integer scaled by 10^decimals, rounded
- * half away from zero at the first digit beyond. |value| <= 10^8. */
-static uint8_t parse_fixed(const char *s, uint8_t decimals, int32_t *out)
+ * half away from zero at the first digit beyond, and check lo <= v <= hi
+ * (|lo|, |hi| <= 10^8). 1 when it is such a number. */
+static uint8_t parse_num(const char *s, uint8_t decimals, int32_t lo, int32_t hi, int32_t *out)
 {
     int32_t v = 0;
     uint8_t neg = 0, digits = 0, frac = 0, seen_point = 0, round_up = 0;
@@ -65,56 +84,103 @@ static uint8_t parse_fixed(const char *s, uint8_t decimals, int32_t *out)
     }
     if (digits == 0u)
         return 0;
-    if (frac > decimals)
-        frac = decimals;
-    while (frac < decimals) {
+    for (; frac < decimals; frac++) {
         if (v > INT32_C(10000000))
             return 0;
         v *= 10;
-        frac++;
     }
     v += round_up;
-    if (v > INT32_C(100000000))
+    if (neg)
+        v = -v;
+    if (v < lo || v > hi)
         return 0;
-    *out = neg ? -v : v;
+    *out = v;
     return 1;
 }
 
-static uint8_t parse_channel(const char *tok, uint8_t *ch)
+/* An angle in degrees (-360 ... 360, hundredths) as 1e-4 rad. */
+static uint8_t parse_angle(const char *tok, int32_t *e4)
 {
-    if (tok_is(tok, FW_STR("left"))) {
-        *ch = HAL_PWM_LEFT;
-        return 1;
-    }
-    if (tok_is(tok, FW_STR("right"))) {
-        *ch = HAL_PWM_RIGHT;
-        return 1;
-    }
-    return 0;
+    int32_t cdeg;
+    if (!parse_num(tok, 2, -INT32_C(36000), INT32_C(36000), &cdeg))
+        return 0;
+    *e4 = kin_cdeg_to_e4(cdeg);
+    return 1;
 }
 
-/* ---- output helpers ----------------------------------------------------- */
+/* ---- output ------------------------------------------------------------- */
 
-static void out_deg_e4(struct out *o, int32_t e4) { out_fixed(o, kin_e4_to_cdeg(e4), 2); }
-/* twice an angle in 1e-4 rad, as degrees */
-static void out_deg_e4x2(struct out *o, int32_t e4x2)
+/* Control bytes of a pr() format: each prints the next argument, an int32_t
+ * (cast every argument: varargs are not converted), except F_ROM, a ROM
+ * string. '\n' ends the line (out_nl). Octal escapes, always three digits,
+ * so that a digit after one is not taken into it. */
+#define F_DEG "\001"   /* 1e-4 rad as degrees, 2 decimals */
+#define F_DEG2 "\002"  /* twice an angle in 1e-4 rad, as degrees */
+#define F_US "\003"    /* 0.5 us units as us, 1 decimal */
+#define F_MILLI "\004" /* thousandths, 3 decimals */
+#define F_FIX4 "\005"  /* 4 decimals */
+#define F_U "\006"     /* unsigned decimal */
+#define F_HEX8 "\007"  /* 8 hex digits */
+#define F_HEX2 "\010"  /* 2 hex digits */
+#define F_ROM "\011"   /* a ROM string (const char *) */
+#define A(x) ((int32_t)(x))
+
+static void pr(struct fw *fw, const char *fmt, ...)
 {
-    int32_t cd2 = kin_e4_to_cdeg(e4x2);
-    out_fixed(o, cd2 >= 0 ? (cd2 + 1) / 2 : -((-cd2 + 1) / 2), 2);
+    struct out *o = &fw->out;
+    va_list ap;
+    uint8_t c;
+    va_start(ap, fmt);
+    while ((c = fw_rom_byte(fmt)) != 0u) {
+        int32_t v;
+        fmt++;
+        if (c == '\n') {
+            out_nl(o);
+        } else if (c > 9u) {
+            out_char(o, (char)c);
+        } else if (c == 9u) {
+            out_rom(o, va_arg(ap, const char *));
+        } else {
+            v = va_arg(ap, int32_t);
+            if (c == 2u) {
+                v = kin_e4_to_cdeg(v);
+                v = v >= 0 ? (v + 1) / 2 : -((-v + 1) / 2);
+            } else if (c == 1u) {
+                v = kin_e4_to_cdeg(v);
+            }
+            switch (c) {
+            case 1:
+            case 2:
+                out_fixed(o, v, 2);
+                break;
+            case 3:
+                out_fixed(o, v * 5, 1);
+                break;
+            case 4:
+                out_fixed(o, v, 3);
+                break;
+            case 5:
+                out_fixed(o, v, 4);
+                break;
+            case 6:
+                out_u32(o, (uint32_t)v);
+                break;
+            default:
+                out_hex(o, (uint32_t)v, c == 7u ? 8u : 2u);
+                break;
+            }
+        }
+    }
+    va_end(ap);
 }
-static void out_us(struct out *o, uint16_t half) { out_fixed(o, (int32_t)half * 5, 1); }
-static void out_milli(struct out *o, uint32_t v) { out_fixed(o, (int32_t)v, 3); }
 
-static void ok(struct fw *fw) { out_ok(&fw->out); }
-static void fail(struct fw *fw, uint8_t code) { out_error(&fw->out, code); }
+static const char s_left[] FW_ROM = "left";
+static const char s_right[] FW_ROM = "right";
+static const char *chan_name(uint8_t ch) { return ch == HAL_PWM_LEFT ? s_left : s_right; }
 
 /* ---- status and reports ------------------------------------------------- */
 
-void console_banner(struct fw *fw)
-{
-    out_rom(&fw->out, FW_STR("palmorient " FW_VERSION " ['help' for help]"));
-    out_nl(&fw->out);
-}
+void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
 
 static const char *state_name(const struct fw *fw)
 {
@@ -135,232 +201,127 @@ static const char *state_name(const struct fw *fw)
 
 void console_status(struct fw *fw)
 {
-    struct out *o = &fw->out;
     struct exec *ex = &fw->ex;
-    uint8_t ch;
-    out_char(o, '<');
-    out_rom(o, state_name(fw));
-    out_rom(o, FW_STR("|phi:"));
-    if (ex->pose_known) {
-        out_deg_e4(o, ex->phi);
-        out_rom(o, FW_STR("|beta:"));
-        out_deg_e4(o, ex->beta);
-    } else {
-        out_rom(o, FW_STR("?|beta:?"));
-    }
-    for (ch = 0; ch < 2u; ch++) {
-        int32_t psi2 = ch == HAL_PWM_LEFT ? kin_psi2_left(ex->phi, ex->beta) : kin_psi2_right(ex->phi, ex->beta);
-        out_rom(o, ch == HAL_PWM_LEFT ? FW_STR("|left:") : FW_STR("|right:"));
-        if (ex->pose_known)
-            out_deg_e4x2(o, psi2);
-        else
-            out_char(o, '?');
-        out_char(o, ',');
-        out_us(o, ex->pulse[ch]);
-    }
-    out_rom(o, FW_STR("|plan:"));
-    if (fw->st.active != ST_NONE)
-        out_hex(o, fw->plan.id, 8);
+    uint8_t ch, have = fw->st.active != ST_NONE;
+    pr(fw, FW_STR("<" F_ROM "|phi:"), state_name(fw));
+    if (ex->pose_known)
+        pr(fw, FW_STR(F_DEG "|beta:" F_DEG), A(ex->phi), A(ex->beta));
     else
-        out_rom(o, FW_STR("none"));
-    out_rom(o, FW_STR("|step:"));
-    out_u32(o, (ex->state == EX_RUN) ? (uint32_t)ex->step + 1u : 0u);
-    out_char(o, '/');
-    out_u32(o, fw->st.active != ST_NONE ? fw->plan.step_count : 0u);
-    out_rom(o, FW_STR("|run:"));
-    out_u32(o, (ex->state == EX_RUN || ex->state == EX_APPROACH) ? ex->run_no : 0u);
-    out_char(o, '/');
-    out_u32(o, ex->runs_total);
-    out_rom(o, FW_STR("|speed:"));
-    out_u32(o, ex->override_pct);
-    out_char(o, '>');
-    out_nl(o);
+        pr(fw, FW_STR("?|beta:?"));
+    for (ch = 0; ch < 2u; ch++) {
+        pr(fw, FW_STR("|" F_ROM ":"), chan_name(ch));
+        if (ex->pose_known)
+            pr(fw, FW_STR(F_DEG2),
+               A(ch == HAL_PWM_LEFT ? kin_psi2_left(ex->phi, ex->beta) : kin_psi2_right(ex->phi, ex->beta)));
+        else
+            pr(fw, FW_STR("?"));
+        pr(fw, FW_STR("," F_US), A(ex->pulse[ch]));
+    }
+    if (have)
+        pr(fw, FW_STR("|plan:" F_HEX8), A(fw->plan.id));
+    else
+        pr(fw, FW_STR("|plan:none"));
+    pr(fw, FW_STR("|step:" F_U "/" F_U "|run:" F_U "/" F_U "|speed:" F_U ">\n"),
+       A(ex->state == EX_RUN ? ex->step + 1u : 0u), A(have ? fw->plan.step_count : 0u),
+       A(ex->state == EX_RUN || ex->state == EX_APPROACH ? ex->run_no : 0u), A(ex->runs_total),
+       A(ex->override_pct));
 }
 
 static void cal_line(struct fw *fw, uint8_t ch)
 {
-    struct out *o = &fw->out;
     const struct servo_cal *c = &fw->set.cal[ch];
-    out_rom(o, ch == HAL_PWM_LEFT ? FW_STR("cal left: ") : FW_STR("cal right: "));
-    out_deg_e4(o, c->a0);
-    out_rom(o, FW_STR(" deg = "));
-    out_us(o, c->p0);
-    out_rom(o, FW_STR(" us, "));
-    out_deg_e4(o, c->a1);
-    out_rom(o, FW_STR(" deg = "));
-    out_us(o, c->p1);
-    out_rom(o, FW_STR(" us, travel "));
-    out_deg_e4(o, c->lo);
-    out_rom(o, FW_STR(".."));
-    out_deg_e4(o, c->hi);
-    out_rom(o, FW_STR(" deg ("));
-    out_us(o, kin_pulse(c, INT32_C(2) * c->lo));
-    out_rom(o, FW_STR(".."));
-    out_us(o, kin_pulse(c, INT32_C(2) * c->hi));
-    out_rom(o, FW_STR(" us)"));
-    out_nl(o);
+    pr(fw,
+       FW_STR("cal " F_ROM ": " F_DEG " deg = " F_US " us, " F_DEG " deg = " F_US " us, travel " F_DEG ".." F_DEG
+              " deg (" F_US ".." F_US " us)\n"),
+       chan_name(ch), A(c->a0), A(c->p0), A(c->a1), A(c->p1), A(c->lo), A(c->hi),
+       A(kin_pulse(c, INT32_C(2) * c->lo)), A(kin_pulse(c, INT32_C(2) * c->hi)));
+}
+
+static void cal_lines(struct fw *fw)
+{
+    cal_line(fw, HAL_PWM_LEFT);
+    cal_line(fw, HAL_PWM_RIGHT);
 }
 
 /* ---- settings by name (`set`) ------------------------------------------ */
 
-enum { U_DEG, U_MILLI, U_INT };
-struct opt {
-    const char *name;
-    uint8_t unit;
-};
-static const char n_phi_min[] FW_ROM = "phi_min";
-static const char n_left_min[] FW_ROM = "left_min";
-static const char n_left_max[] FW_ROM = "left_max";
-static const char n_right_min[] FW_ROM = "right_min";
-static const char n_right_max[] FW_ROM = "right_max";
-static const char n_omega_max[] FW_ROM = "omega_max";
-static const char n_accel_max[] FW_ROM = "accel_max";
-static const char n_jog_omega[] FW_ROM = "jog_omega";
-static const char n_jog_accel[] FW_ROM = "jog_accel";
-static const char n_tick_hz[] FW_ROM = "tick_hz";
+/* options 0..4 are angles, 5..8 thousandths, 9 (tick_hz) an integer */
 #define N_OPTS 10u
-static const char *const opt_names[N_OPTS] FW_ROM = {n_phi_min,   n_left_min,  n_left_max,  n_right_min,
-                                                     n_right_max, n_omega_max, n_accel_max, n_jog_omega,
-                                                     n_jog_accel, n_tick_hz};
+#define OPT_TICK_HZ 9u
+static const char w_opts[] FW_ROM = "phi_min\0left_min\0left_max\0right_min\0right_max\0"
+                                    "omega_max\0accel_max\0jog_omega\0jog_accel\0tick_hz\0";
+#define SET_OFF(field) ((uint8_t)offsetof(struct settings, field))
+static const uint8_t opt_off[N_OPTS] FW_ROM = {
+    SET_OFF(phi_min),   SET_OFF(cal[0].lo), SET_OFF(cal[0].hi), SET_OFF(cal[1].lo),  SET_OFF(cal[1].hi),
+    SET_OFF(omega_max), SET_OFF(accel_max), SET_OFF(jog_omega), SET_OFF(jog_accel), SET_OFF(tick_hz)};
 
-static const char *opt_name(uint8_t i)
+/* every option is a 16-bit field: the angles signed, the others unsigned */
+static uint16_t *opt_field(struct settings *s, uint8_t i)
 {
-#ifdef __AVR__
-    return (const char *)pgm_read_ptr(&opt_names[i]);
-#else
-    return opt_names[i];
-#endif
-}
-
-static uint8_t opt_unit(uint8_t i) { return i <= 4u ? U_DEG : (i <= 8u ? U_MILLI : U_INT); }
-
-/* the field of option i, as a signed value in its storage unit */
-static int32_t opt_get(const struct settings *s, uint8_t i)
-{
-    switch (i) {
-    case 0: return s->phi_min;
-    case 1: return s->cal[HAL_PWM_LEFT].lo;
-    case 2: return s->cal[HAL_PWM_LEFT].hi;
-    case 3: return s->cal[HAL_PWM_RIGHT].lo;
-    case 4: return s->cal[HAL_PWM_RIGHT].hi;
-    case 5: return s->omega_max;
-    case 6: return s->accel_max;
-    case 7: return s->jog_omega;
-    case 8: return s->jog_accel;
-    default: return s->tick_hz;
-    }
-}
-
-static void opt_set(struct settings *s, uint8_t i, int32_t v)
-{
-    switch (i) {
-    case 0: s->phi_min = (uint16_t)v; break;
-    case 1: s->cal[HAL_PWM_LEFT].lo = (int16_t)v; break;
-    case 2: s->cal[HAL_PWM_LEFT].hi = (int16_t)v; break;
-    case 3: s->cal[HAL_PWM_RIGHT].lo = (int16_t)v; break;
-    case 4: s->cal[HAL_PWM_RIGHT].hi = (int16_t)v; break;
-    case 5: s->omega_max = (uint16_t)v; break;
-    case 6: s->accel_max = (uint16_t)v; break;
-    case 7: s->jog_omega = (uint16_t)v; break;
-    case 8: s->jog_accel = (uint16_t)v; break;
-    default: s->tick_hz = (uint16_t)v; break;
-    }
+    return (uint16_t *)(void *)((uint8_t *)s + fw_rom_byte(&opt_off[i]));
 }
 
 static void opt_print(struct fw *fw, uint8_t i)
 {
-    struct out *o = &fw->out;
-    int32_t v = opt_get(&fw->set, i);
-    out_rom(o, opt_name(i));
-    out_char(o, ' ');
-    if (opt_unit(i) == U_DEG) {
-        out_deg_e4(o, v);
-        out_rom(o, FW_STR(" deg"));
-    } else if (opt_unit(i) == U_MILLI) {
-        out_milli(o, (uint32_t)v);
-        out_rom(o, i == 5u || i == 7u ? FW_STR(" rad/s") : FW_STR(" rad/s^2"));
-    } else {
-        out_u32(o, (uint32_t)v);
-        out_rom(o, FW_STR(" Hz"));
-    }
-    out_nl(o);
+    const char *name = w_opts;
+    uint16_t v = *opt_field(&fw->set, i);
+    uint8_t k;
+    for (k = 0; k < i; k++)
+        while (fw_rom_byte(name++) != 0u)
+            ;
+    if (i <= 4u)
+        pr(fw, FW_STR(F_ROM " " F_DEG " deg\n"), name, A((int16_t)v));
+    else if (i == OPT_TICK_HZ)
+        pr(fw, FW_STR(F_ROM " " F_U " Hz\n"), name, A(v));
+    else
+        pr(fw, FW_STR(F_ROM " " F_MILLI " rad/s" F_ROM "\n"), name, A(v), (i & 1u) ? FW_STR("") : FW_STR("^2"));
 }
 
-static void cmd_set(struct fw *fw, char **tok, uint8_t n)
+static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
 {
-    uint8_t i;
+    uint8_t i = lookup(tok[1], w_opts), err;
     int32_t v;
     struct settings t;
     if (n == 1u) {
         for (i = 0; i < N_OPTS; i++)
             opt_print(fw, i);
-        ok(fw);
-        return;
+        return E_OK;
     }
-    for (i = 0; i < N_OPTS; i++)
-        if (tok_is(tok[1], opt_name(i)))
-            break;
-    if (i == N_OPTS || n != 3u) {
-        fail(fw, E_BAD_ARGUMENT);
-        return;
+    if (i == NONE || n != 3u)
+        return E_BAD_ARGUMENT;
+    if (i <= 4u) {
+        if (!parse_angle(tok[2], &v))
+            return E_BAD_ARGUMENT;
+    } else if (!parse_num(tok[2], i == OPT_TICK_HZ ? 0u : 3u, 1, INT32_C(65535), &v)) {
+        return E_BAD_ARGUMENT;
     }
-    if (opt_unit(i) == U_DEG) {
-        if (!parse_fixed(tok[2], 2, &v) || v < -INT32_C(36000) || v > INT32_C(36000)) {
-            fail(fw, E_BAD_ARGUMENT);
-            return;
-        }
-        v = kin_cdeg_to_e4(v);
-    } else if (!parse_fixed(tok[2], opt_unit(i) == U_MILLI ? 3u : 0u, &v) || v <= 0 || v > INT32_C(65535)) {
-        fail(fw, E_BAD_ARGUMENT);
-        return;
-    }
-    if (i == 9u && exec_busy(&fw->ex)) {
-        fail(fw, E_BUSY);
-        return;
-    }
+    if (i == OPT_TICK_HZ && exec_busy(&fw->ex))
+        return E_BUSY;
     t = fw->set;
-    opt_set(&t, i, v);
-    if (settings_check(&t) != E_OK) {
-        fail(fw, settings_check(&t));
-        return;
-    }
+    *opt_field(&t, i) = (uint16_t)v;
+    err = settings_check(&t);
+    if (err != E_OK)
+        return err;
     fw->set = t;
-    if (i == 9u) {
+    if (i == OPT_TICK_HZ) {
         exec_set_tick_hz(&fw->ex, t.tick_hz);
         hal_tick_set_rate(t.tick_hz);
     }
     opt_print(fw, i);
-    ok(fw);
+    return E_OK;
 }
 
-static void cmd_limits(struct fw *fw)
+static uint8_t cmd_limits(struct fw *fw)
 {
-    struct out *o = &fw->out;
-    out_rom(o, FW_STR("limits: phi >= "));
-    out_deg_e4(o, fw->set.phi_min);
-    out_rom(o, FW_STR(" deg, left "));
-    out_deg_e4(o, fw->set.cal[HAL_PWM_LEFT].lo);
-    out_rom(o, FW_STR(".."));
-    out_deg_e4(o, fw->set.cal[HAL_PWM_LEFT].hi);
-    out_rom(o, FW_STR(" deg, right "));
-    out_deg_e4(o, fw->set.cal[HAL_PWM_RIGHT].lo);
-    out_rom(o, FW_STR(".."));
-    out_deg_e4(o, fw->set.cal[HAL_PWM_RIGHT].hi);
-    out_rom(o, FW_STR(" deg, omega <= "));
-    out_milli(o, fw->set.omega_max);
-    out_rom(o, FW_STR(" rad/s, accel <= "));
-    out_milli(o, fw->set.accel_max);
-    out_rom(o, FW_STR(" rad/s^2, jog "));
-    out_milli(o, fw->set.jog_omega);
-    out_rom(o, FW_STR(" rad/s "));
-    out_milli(o, fw->set.jog_accel);
-    out_rom(o, FW_STR(" rad/s^2, tick "));
-    out_u32(o, fw->set.tick_hz);
-    out_rom(o, FW_STR(" Hz, speed "));
-    out_u32(o, fw->ex.override_pct);
-    out_char(o, '%');
-    out_nl(o);
-    ok(fw);
+    const struct settings *s = &fw->set;
+    pr(fw,
+       FW_STR("limits: phi >= " F_DEG " deg, left " F_DEG ".." F_DEG " deg, right " F_DEG ".." F_DEG
+              " deg, omega <= " F_MILLI " rad/s, accel <= " F_MILLI " rad/s^2, jog " F_MILLI " rad/s " F_MILLI
+              " rad/s^2, tick " F_U " Hz, speed " F_U "%\n"),
+       A(s->phi_min), A(s->cal[HAL_PWM_LEFT].lo), A(s->cal[HAL_PWM_LEFT].hi), A(s->cal[HAL_PWM_RIGHT].lo),
+       A(s->cal[HAL_PWM_RIGHT].hi), A(s->omega_max), A(s->accel_max), A(s->jog_omega), A(s->jog_accel),
+       A(s->tick_hz), A(fw->ex.override_pct));
+    return E_OK;
 }
 
 /* ---- motion commands -------------------------------------------------- */
@@ -373,164 +334,110 @@ static uint8_t pose_allowed(const struct fw *fw, int32_t phi, int32_t beta)
            kin_palm_in_range(&fw->set.cal[HAL_PWM_RIGHT], kin_psi2_right(phi, beta));
 }
 
-static uint8_t parse_angle(const char *tok, int32_t *e4)
-{
-    int32_t cdeg;
-    if (!parse_fixed(tok, 2, &cdeg) || cdeg < -INT32_C(36000) || cdeg > INT32_C(36000))
-        return 0;
-    *e4 = kin_cdeg_to_e4(cdeg);
-    return 1;
-}
-
-static void cmd_jog(struct fw *fw, char **tok, uint8_t n)
+static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
 {
     struct exec *ex = &fw->ex;
-    uint8_t i = 1, rel = 0, ch;
+    uint8_t i = 1, rel, ch;
     int32_t phi = ex->phi, beta = ex->beta, v;
-    if (exec_busy(ex)) {
-        fail(fw, E_BUSY);
-        return;
-    }
-    if (!ex->pose_known) {
-        fail(fw, E_POSE_UNKNOWN);
-        return;
-    }
-    if (i < n && tok_is(tok[i], FW_STR("rel"))) {
-        rel = 1;
+    if (exec_busy(ex))
+        return E_BUSY;
+    if (!ex->pose_known)
+        return E_POSE_UNKNOWN;
+    rel = lookup(tok[1], FW_STR("abs\0rel\0"));
+    if (rel != NONE)
         i++;
-    } else if (i < n && tok_is(tok[i], FW_STR("abs"))) {
-        i++;
-    }
-    if (i >= n) {
-        fail(fw, E_BAD_ARGUMENT);
-        return;
-    }
-    if (parse_channel(tok[i], &ch)) {
-        int32_t l2 = kin_psi2_left(phi, beta), r2 = kin_psi2_right(phi, beta);
-        int32_t *p2 = ch == HAL_PWM_LEFT ? &l2 : &r2;
-        if (n != i + 2u || !parse_angle(tok[i + 1u], &v)) {
-            fail(fw, E_BAD_ARGUMENT);
-            return;
-        }
-        *p2 = rel ? *p2 + 2 * v : 2 * v;
+    rel = rel == 1u;
+    if (i >= n)
+        return E_BAD_ARGUMENT;
+    ch = channel_of(tok[i]);
+    if (ch != NONE) {
+        int32_t p2[2];
+        p2[HAL_PWM_LEFT] = kin_psi2_left(phi, beta);
+        p2[HAL_PWM_RIGHT] = kin_psi2_right(phi, beta);
+        if (n != i + 2u || !parse_angle(tok[i + 1u], &v))
+            return E_BAD_ARGUMENT;
+        p2[ch] = rel ? p2[ch] + 2 * v : 2 * v;
         /* phi = psi_L - psi_R, beta = (psi_L + psi_R - pi) / 2 */
-        phi = fw_div_round(l2 - r2, 2);
-        beta = fw_div_round(l2 + r2 - INT32_C(2) * KIN_PI, 4);
+        phi = fw_div_round(p2[HAL_PWM_LEFT] - p2[HAL_PWM_RIGHT], 2);
+        beta = fw_div_round(p2[HAL_PWM_LEFT] + p2[HAL_PWM_RIGHT] - INT32_C(2) * KIN_PI, 4);
     } else {
-        uint8_t any = 0;
-        while (i < n) {
-            uint8_t is_phi = tok_is(tok[i], FW_STR("phi"));
-            if ((!is_phi && !tok_is(tok[i], FW_STR("beta"))) || i + 1u >= n || !parse_angle(tok[i + 1u], &v)) {
-                fail(fw, E_BAD_ARGUMENT);
-                return;
-            }
-            if (is_phi)
-                phi = rel ? phi + v : v;
-            else
-                beta = rel ? beta + v : v;
-            any = 1;
+        do {
+            uint8_t which = lookup(tok[i], FW_STR("phi\0beta\0"));
+            int32_t *p = which ? &beta : &phi;
+            if (which == NONE || i + 1u >= n || !parse_angle(tok[i + 1u], &v))
+                return E_BAD_ARGUMENT;
+            *p = rel ? *p + v : v;
             i = (uint8_t)(i + 2u);
-        }
-        if (!any) {
-            fail(fw, E_BAD_ARGUMENT);
-            return;
-        }
+        } while (i < n);
     }
-    if (!pose_allowed(fw, phi, beta)) {
-        fail(fw, E_SOFT_LIMIT);
-        return;
-    }
+    if (!pose_allowed(fw, phi, beta))
+        return E_SOFT_LIMIT;
     exec_move_to(ex, phi, beta, &fw->set);
-    ok(fw);
+    return E_OK;
 }
 
-static void cmd_pulse(struct fw *fw, char **tok, uint8_t n)
+static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
 {
-    uint8_t ch;
+    uint8_t ch = channel_of(tok[1]);
     int32_t tenths;
-    if (n != 3u || !parse_channel(tok[1], &ch) || !parse_fixed(tok[2], 1, &tenths) || tenths < INT32_C(5000) ||
-        tenths > INT32_C(25000)) {
-        fail(fw, E_BAD_ARGUMENT);
-        return;
-    }
-    if (exec_busy(&fw->ex)) {
-        fail(fw, E_BUSY);
-        return;
-    }
+    if (n != 3u || ch == NONE || !parse_num(tok[2], 1, INT32_C(5000), INT32_C(25000), &tenths))
+        return E_BAD_ARGUMENT;
+    if (exec_busy(&fw->ex))
+        return E_BUSY;
     exec_raw_pulse(&fw->ex, ch, (uint16_t)((tenths + 2) / 5), &fw->set);
-    ok(fw);
+    return E_OK;
 }
 
-static void cmd_cal(struct fw *fw, char **tok, uint8_t n)
+static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
 {
-    uint8_t ch, err;
-    if (n == 2u && tok_is(tok[1], FW_STR("show"))) {
-        cal_line(fw, HAL_PWM_LEFT);
-        cal_line(fw, HAL_PWM_RIGHT);
-        ok(fw);
-        return;
+    /* 0 show, 1 save, 2 reset, 3 left, 4 right */
+    uint8_t sub = lookup(tok[1], FW_STR("show\0save\0reset\0left\0right\0")), ch, c;
+    if (n == 2u && sub == 0u) {
+        cal_lines(fw);
+        return E_OK;
     }
-    if (n == 2u && tok_is(tok[1], FW_STR("save"))) {
-        err = store_save_settings(&fw->st, &fw->set);
-        if (err != E_OK)
-            fail(fw, err);
-        else
-            ok(fw);
-        return;
-    }
-    if ((n == 2u || n == 3u) && tok_is(tok[1], FW_STR("reset"))) {
-        if (exec_busy(&fw->ex)) {
-            fail(fw, E_BUSY);
-            return;
-        }
-        if (n == 3u) {
-            if (!parse_channel(tok[2], &ch)) {
-                fail(fw, E_BAD_ARGUMENT);
-                return;
-            }
-            settings_default_cal(&fw->set, ch);
-        } else {
-            settings_default_cal(&fw->set, HAL_PWM_LEFT);
-            settings_default_cal(&fw->set, HAL_PWM_RIGHT);
-        }
+    if (n == 2u && sub == 1u)
+        return store_save_settings(&fw->st, &fw->set);
+    if ((n == 2u || n == 3u) && sub == 2u) {
+        if (exec_busy(&fw->ex))
+            return E_BUSY;
+        ch = channel_of(tok[2]);
+        if (n == 3u && ch == NONE)
+            return E_BAD_ARGUMENT;
+        for (c = 0; c < 2u; c++)
+            if (n == 2u || c == ch)
+                settings_default_cal(&fw->set, c);
         /* the servos stay where they are; the pose follows the new table */
         exec_raw_pulse(&fw->ex, HAL_PWM_LEFT, fw->ex.pulse[HAL_PWM_LEFT], &fw->set);
-        cal_line(fw, HAL_PWM_LEFT);
-        cal_line(fw, HAL_PWM_RIGHT);
-        ok(fw);
-        return;
+        cal_lines(fw);
+        return E_OK;
     }
-    if (n == 3u && parse_channel(tok[1], &ch)) {
+    if (n == 3u && (sub == 3u || sub == 4u)) {
         int32_t a;
-        struct servo_cal c = fw->set.cal[ch];
-        if (!parse_angle(tok[2], &a) || a < 0 || a > KIN_PI) {
-            fail(fw, E_BAD_ARGUMENT);
-            return;
-        }
-        if (exec_busy(&fw->ex)) {
-            fail(fw, E_BUSY);
-            return;
-        }
+        struct servo_cal cal;
+        ch = (uint8_t)(sub - 3u);
+        cal = fw->set.cal[ch];
+        if (!parse_angle(tok[2], &a) || a < 0 || a > KIN_PI)
+            return E_BAD_ARGUMENT;
+        if (exec_busy(&fw->ex))
+            return E_BUSY;
         /* the two-point method: this pulse is the palm angle a; it replaces
          * the stored point nearer in angle */
-        if (fw_abs32(a - c.a0) <= fw_abs32(a - c.a1)) {
-            c.a0 = (int16_t)a;
-            c.p0 = fw->ex.pulse[ch];
+        if (fw_abs32(a - cal.a0) <= fw_abs32(a - cal.a1)) {
+            cal.a0 = (int16_t)a;
+            cal.p0 = fw->ex.pulse[ch];
         } else {
-            c.a1 = (int16_t)a;
-            c.p1 = fw->ex.pulse[ch];
+            cal.a1 = (int16_t)a;
+            cal.p1 = fw->ex.pulse[ch];
         }
-        if (kin_cal_check(&c) != E_OK) {
-            fail(fw, E_BAD_CALIBRATION);
-            return;
-        }
-        fw->set.cal[ch] = c;
+        if (kin_cal_check(&cal) != E_OK)
+            return E_BAD_CALIBRATION;
+        fw->set.cal[ch] = cal;
         exec_raw_pulse(&fw->ex, ch, fw->ex.pulse[ch], &fw->set);
         cal_line(fw, ch);
-        ok(fw);
-        return;
+        return E_OK;
     }
-    fail(fw, E_BAD_ARGUMENT);
+    return E_BAD_ARGUMENT;
 }
 
 static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
@@ -543,120 +450,75 @@ static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
     return plan_check_limits(src, &fw->plan, &fw->set);
 }
 
-static void cmd_plan_info(struct fw *fw)
+static uint8_t cmd_plan_info(struct fw *fw, char **tok)
 {
-    struct out *o = &fw->out;
     struct plan_src src;
-    uint8_t fit = plan_fit(fw, &src);
+    uint8_t fit;
     const struct plan_hdr *h = &fw->plan;
-    if (fw->st.active == ST_NONE) {
-        out_rom(o, FW_STR("plan: none"));
-        out_nl(o);
-        ok(fw);
-        return;
+    if (lookup(tok[1], FW_STR("info\0")) == NONE)
+        return E_UNKNOWN_COMMAND;
+    fit = plan_fit(fw, &src);
+    if (fit == E_NO_PLAN) {
+        pr(fw, FW_STR("plan: none\n"));
+        return E_OK;
     }
-    out_rom(o, FW_STR("plan: id "));
-    out_hex(o, h->id, 8);
-    out_rom(o, FW_STR(" slot "));
-    out_u32(o, fw->st.active);
-    out_rom(o, FW_STR(" gen "));
-    out_u32(o, fw->st.gen[fw->st.active]);
-    out_rom(o, FW_STR(" bytes "));
-    out_u32(o, src.len);
-    out_rom(o, FW_STR(" steps "));
-    out_u32(o, h->step_count);
-    out_rom(o, FW_STR(" flags "));
-    out_hex(o, h->flags, 2);
-    out_rom(o, FW_STR(" start "));
-    out_hex(o, h->start, 2);
-    out_rom(o, FW_STR(" goal "));
-    out_hex(o, h->goal, 2);
-    out_rom(o, FW_STR(" edges "));
-    out_u32(o, h->edge_count);
-    out_nl(o);
-    out_rom(o, FW_STR("plan: load phi "));
-    out_deg_e4(o, h->load_phi);
-    out_rom(o, FW_STR(" beta "));
-    out_deg_e4(o, h->load_beta);
-    out_rom(o, FW_STR(" deg, accel "));
-    out_milli(o, h->accel);
-    out_rom(o, FW_STR(" rad/s^2, mu_max "));
-    out_fixed(o, h->mu_max, 4);
-    out_rom(o, FW_STR(", duration "));
-    out_u32(o, plan_duration_ms(&src, h));
-    out_rom(o, FW_STR(" ms, fits "));
-    if (fit == E_OK) {
-        out_rom(o, FW_STR("yes"));
-    } else {
-        out_rom(o, FW_STR("no (error:"));
-        out_u32(o, fit);
-        out_char(o, ' ');
-        out_rom(o, fw_error_text(fit));
-        out_char(o, ')');
-    }
-    out_nl(o);
-    ok(fw);
+    pr(fw,
+       FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U " steps " F_U " flags " F_HEX2
+              " start " F_HEX2 " goal " F_HEX2 " edges " F_U "\nplan: load phi " F_DEG " beta " F_DEG
+              " deg, accel " F_MILLI " rad/s^2, mu_max " F_FIX4 ", duration " F_U " ms, fits "),
+       A(h->id), A(fw->st.active), A(fw->st.gen[fw->st.active]), A(src.len), A(h->step_count), A(h->flags),
+       A(h->start), A(h->goal), A(h->edge_count), A(h->load_phi), A(h->load_beta), A(h->accel), A(h->mu_max),
+       A(plan_duration_ms(&src, h)));
+    if (fit == E_OK)
+        pr(fw, FW_STR("yes\n"));
+    else
+        pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), A(fit), fw_error_text(fit));
+    return E_OK;
 }
 
-static void cmd_run(struct fw *fw, char **tok, uint8_t n)
+static uint8_t cmd_run(struct fw *fw, char **tok, uint8_t n)
 {
     struct plan_src src;
     int32_t count = 1;
     uint8_t err;
-    if (n > 2u || (n == 2u && (!parse_fixed(tok[1], 0, &count) || count < 0 || count > INT32_C(65535)))) {
-        fail(fw, E_BAD_ARGUMENT);
-        return;
-    }
-    if (exec_busy(&fw->ex)) {
-        fail(fw, E_BUSY);
-        return;
-    }
-    if (!fw->ex.pose_known) {
-        fail(fw, E_POSE_UNKNOWN);
-        return;
-    }
+    if (n > 2u || (n == 2u && !parse_num(tok[1], 0, 0, INT32_C(65535), &count)))
+        return E_BAD_ARGUMENT;
+    if (exec_busy(&fw->ex))
+        return E_BUSY;
+    if (!fw->ex.pose_known)
+        return E_POSE_UNKNOWN;
     err = plan_fit(fw, &src);
-    if (err != E_OK) {
-        fail(fw, err);
-        return;
-    }
+    if (err != E_OK)
+        return err;
     exec_run(&fw->ex, &src, &fw->plan, (uint16_t)count, &fw->set);
-    ok(fw);
+    return E_OK;
 }
 
-static void cmd_home(struct fw *fw)
+static uint8_t cmd_home(struct fw *fw)
 {
     int32_t phi, beta;
-    if (exec_busy(&fw->ex)) {
-        fail(fw, E_BUSY);
-        return;
-    }
+    if (exec_busy(&fw->ex))
+        return E_BUSY;
     fw_home_pose(fw, &phi, &beta);
     if (fw->ex.pose_known)
         exec_move_to(&fw->ex, phi, beta, &fw->set);
     else
         exec_jump(&fw->ex, phi, beta, &fw->set);
-    ok(fw);
+    return E_OK;
 }
 
-static void cmd_speed(struct fw *fw, char **tok, uint8_t n)
+static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
 {
     int32_t pct;
     if (n == 2u) {
-        if (!parse_fixed(tok[1], 0, &pct) || pct < 1 || pct > 100) {
-            fail(fw, E_BAD_ARGUMENT);
-            return;
-        }
+        if (!parse_num(tok[1], 0, 1, 100, &pct))
+            return E_BAD_ARGUMENT;
         exec_set_override(&fw->ex, (uint8_t)pct);
     } else if (n != 1u) {
-        fail(fw, E_BAD_ARGUMENT);
-        return;
+        return E_BAD_ARGUMENT;
     }
-    out_rom(&fw->out, FW_STR("speed "));
-    out_u32(&fw->out, fw->ex.override_pct);
-    out_char(&fw->out, '%');
-    out_nl(&fw->out);
-    ok(fw);
+    pr(fw, FW_STR("speed " F_U "%\n"), A(fw->ex.override_pct));
+    return E_OK;
 }
 
 static const char help_text[] FW_ROM =
@@ -672,12 +534,74 @@ static const char help_text[] FW_ROM =
     "  set [name value] | save    options; save stores calibration and options\r\n"
     "real-time: ? status, ! hold, ~ resume, Ctrl-X stop\r\n";
 
+/* The commands, in the order of the switch in console_line, and the word
+ * count each needs (0: the command checks its arguments itself). A line
+ * whose word count differs is an unknown command. */
+enum { C_HELP, C_STATUS, C_JOG, C_PULSE, C_CAL, C_SAVE, C_PLAN, C_UPLOAD, C_RUN, C_HOLD, C_RESUME, C_STOP, C_HOME,
+       C_SPEED, C_LIMITS, C_SET };
+static const char w_commands[] FW_ROM = "help\0status\0jog\0pulse\0cal\0save\0plan\0upload\0run\0hold\0resume\0"
+                                        "stop\0home\0speed\0limits\0set\0";
+static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 1, 0};
+
+static uint8_t command(struct fw *fw, char **tok, uint8_t n)
+{
+    struct exec *ex = &fw->ex;
+    uint8_t c = lookup(tok[0], w_commands), words;
+    if (c == NONE)
+        return E_UNKNOWN_COMMAND;
+    words = fw_rom_byte(&command_words[c]);
+    if (words != 0u && words != n)
+        return E_UNKNOWN_COMMAND;
+    switch (c) {
+    case C_HELP:
+        out_rom(&fw->out, help_text);
+        return E_OK;
+    case C_STATUS:
+        console_status(fw);
+        return E_OK;
+    case C_JOG:
+        return cmd_jog(fw, tok, n);
+    case C_PULSE:
+        return cmd_pulse(fw, tok, n);
+    case C_CAL:
+        return cmd_cal(fw, tok, n);
+    case C_SAVE:
+        return store_save_settings(&fw->st, &fw->set);
+    case C_PLAN:
+        return cmd_plan_info(fw, tok);
+    case C_UPLOAD:
+        if (exec_busy(ex))
+            return E_BUSY;
+        out_ok(&fw->out);
+        upload_begin_mode(fw);
+        return R_DONE;
+    case C_RUN:
+        return cmd_run(fw, tok, n);
+    case C_HOLD:
+        exec_hold(ex);
+        return E_OK;
+    case C_RESUME:
+        exec_resume(ex);
+        return E_OK;
+    case C_STOP:
+        exec_stop(ex);
+        return E_OK;
+    case C_HOME:
+        return cmd_home(fw);
+    case C_SPEED:
+        return cmd_speed(fw, tok, n);
+    case C_LIMITS:
+        return cmd_limits(fw);
+    default:
+        return cmd_set(fw, tok, n);
+    }
+}
+
 void console_line(struct fw *fw, char *line)
 {
-    char *tok[MAX_TOKENS];
-    uint8_t n = 0;
+    char *tok[MAX_TOKENS + 1u];
+    uint8_t n = 0, err = E_OK;
     char *p = line;
-    struct exec *ex = &fw->ex;
 
     while (*p) {
         while (*p == ' ' || *p == '\t')
@@ -685,66 +609,20 @@ void console_line(struct fw *fw, char *line)
         if (!*p)
             break;
         if (n == MAX_TOKENS) {
-            fail(fw, E_BAD_ARGUMENT);
-            return;
+            err = E_BAD_ARGUMENT;
+            break;
         }
         tok[n++] = p;
-        while (*p && *p != ' ' && *p != '\t') {
-            *p = lower(*p);
-            p++;
-        }
+        for (; *p && *p != ' ' && *p != '\t'; p++)
+            if (*p >= 'A' && *p <= 'Z')
+                *p = (char)(*p - 'A' + 'a');
     }
-    if (n == 0u) {
-        ok(fw); /* an empty line: ok, as Grbl (hosts use it to sync) */
-        return;
-    }
-    if (tok_is(tok[0], FW_STR("help"))) {
-        out_rom(&fw->out, help_text);
-        ok(fw);
-    } else if (tok_is(tok[0], FW_STR("status"))) {
-        console_status(fw);
-        ok(fw);
-    } else if (tok_is(tok[0], FW_STR("jog"))) {
-        cmd_jog(fw, tok, n);
-    } else if (tok_is(tok[0], FW_STR("pulse"))) {
-        cmd_pulse(fw, tok, n);
-    } else if (tok_is(tok[0], FW_STR("cal"))) {
-        cmd_cal(fw, tok, n);
-    } else if (tok_is(tok[0], FW_STR("save")) && n == 1u) {
-        uint8_t err = store_save_settings(&fw->st, &fw->set);
-        if (err != E_OK)
-            fail(fw, err);
-        else
-            ok(fw);
-    } else if (tok_is(tok[0], FW_STR("plan")) && n == 2u && tok_is(tok[1], FW_STR("info"))) {
-        cmd_plan_info(fw);
-    } else if (tok_is(tok[0], FW_STR("upload")) && n == 1u) {
-        if (exec_busy(ex)) {
-            fail(fw, E_BUSY);
-            return;
-        }
-        ok(fw);
-        upload_begin_mode(fw);
-    } else if (tok_is(tok[0], FW_STR("run"))) {
-        cmd_run(fw, tok, n);
-    } else if (tok_is(tok[0], FW_STR("hold")) && n == 1u) {
-        exec_hold(ex);
-        ok(fw);
-    } else if (tok_is(tok[0], FW_STR("resume")) && n == 1u) {
-        exec_resume(ex);
-        ok(fw);
-    } else if (tok_is(tok[0], FW_STR("stop")) && n == 1u) {
-        exec_stop(ex);
-        ok(fw);
-    } else if (tok_is(tok[0], FW_STR("home")) && n == 1u) {
-        cmd_home(fw);
-    } else if (tok_is(tok[0], FW_STR("speed"))) {
-        cmd_speed(fw, tok, n);
-    } else if (tok_is(tok[0], FW_STR("limits")) && n == 1u) {
-        cmd_limits(fw);
-    } else if (tok_is(tok[0], FW_STR("set"))) {
-        cmd_set(fw, tok, n);
-    } else {
-        fail(fw, E_UNKNOWN_COMMAND);
-    }
+    tok[n] = 0; /* lookup(NULL): a missing word is in no list */
+    /* an empty line: ok, as Grbl (hosts use it to sync) */
+    if (err == E_OK && n != 0u)
+        err = command(fw, tok, n);
+    if (err == E_OK)
+        out_ok(&fw->out);
+    else if (err != R_DONE)
+        out_error(&fw->out, err);
 }
