@@ -3,7 +3,7 @@
 # from the top-level CMakeLists.txt with add_subdirectory(tools/simavr).
 #
 # Targets (all in ${CMAKE_BINARY_DIR}):
-#   palmorient-uno.elf / .hex       the board firmware (avr-gcc -Os)
+#   palmorient-uno.elf / .hex       the board firmware (avr-gcc -Os -flto -mcall-prologues -mrelax)
 #   palmorient-uno-probe.elf        the same with probe pins (PB0 around fw_tick,
 #                                   PB3 in the PWM-update interrupt) for the bench
 #   uno_sim                         the libsimavr harness (pty + edge log)
@@ -34,8 +34,10 @@ endif()
 
 file(GLOB PALM_UNO_CORE CONFIGURE_DEPENDS ${PALM_ROOT}/firmware/*.c)
 file(GLOB PALM_UNO_BOARD CONFIGURE_DEPENDS ${PALM_ROOT}/boards/uno/*.c)
+# -flto, -mcall-prologues and -mrelax for size (docs/boards/uno.md, "Budgets");
+# platformio.ini's env:uno and env:nanoatmega328 carry the same build_flags.
 set(PALM_UNO_FLAGS -mmcu=atmega328p -DF_CPU=16000000UL -std=c99 -Os -g -Wall -Wextra -Wconversion -Werror
-    -ffunction-sections -fdata-sections -fstack-usage -I${PALM_ROOT}/firmware)
+    -ffunction-sections -fdata-sections -flto -mcall-prologues -mrelax -fstack-usage -I${PALM_ROOT}/firmware)
 
 foreach(variant uno uno-probe)
   set(extra)
@@ -44,10 +46,15 @@ foreach(variant uno uno-probe)
   endif()
   set(elf ${CMAKE_BINARY_DIR}/palmorient-${variant}.elf)
   set(objdir ${CMAKE_BINARY_DIR}/palmorient-${variant}.obj)
+  # With -flto the stack usage (-fstack-usage) of the final code is written
+  # by the link-time compilation, into TMPDIR: the object directory, emptied
+  # first so that uno_budget.sh reads only this build's .su files.
   add_custom_command(
     OUTPUT ${elf}
+    COMMAND ${CMAKE_COMMAND} -E remove_directory ${objdir}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${objdir}
-    COMMAND ${CMAKE_COMMAND} -E chdir ${objdir} ${PALM_AVR_GCC_UNO} ${PALM_UNO_FLAGS} ${extra}
+    COMMAND ${CMAKE_COMMAND} -E env TMPDIR=${objdir}
+            ${CMAKE_COMMAND} -E chdir ${objdir} ${PALM_AVR_GCC_UNO} ${PALM_UNO_FLAGS} ${extra}
             -Wl,--gc-sections -Wl,-Map=${CMAKE_BINARY_DIR}/palmorient-${variant}.map
             ${PALM_UNO_BOARD} ${PALM_UNO_CORE} -o ${elf}
     DEPENDS ${PALM_UNO_BOARD} ${PALM_UNO_CORE}
