@@ -4,39 +4,34 @@
 #include "fw_port.h"
 #include "hal.h"
 
-void settings_default_cal(struct settings *s, uint8_t channel)
+/* The defaults, in ROM, copied byte by byte. */
+static const struct settings defaults FW_ROM = {
+    {/* left palm: 90 deg -> 1450 us, 180 deg -> 2250 us; travel 30..180 deg */
+     {15708, 31416, 2900, 4500, 5236, 31416},
+     /* right palm: 0 deg -> 1025 us, 90 deg -> 1825 us; travel 0..150 deg */
+     {0, 15708, 2050, 3650, 0, 26180}},
+    5000,  /* phi_min: 0.5 rad, the thesis' limit */
+    3000,  /* omega_max: 3 rad/s: a hobby servo (0.17 s/60 deg = 6 rad/s unloaded) with margin */
+    50000, /* accel_max: 50 rad/s^2 */
+    1000,  /* jog_omega: 1 rad/s */
+    4000,  /* jog_accel: 4 rad/s^2 */
+    50     /* tick_hz: the servo frame rate */
+};
+
+static void copy_rom(void *to, const void *rom, uint8_t n)
 {
-    struct servo_cal *c = &s->cal[channel];
-    if (channel == HAL_PWM_LEFT) {
-        /* left palm: 90 deg -> 1450 us, 180 deg -> 2250 us; travel 30..180 deg */
-        c->a0 = 15708;
-        c->p0 = 2900;
-        c->a1 = 31416;
-        c->p1 = 4500;
-        c->lo = 5236;
-        c->hi = 31416;
-    } else {
-        /* right palm: 0 deg -> 1025 us, 90 deg -> 1825 us; travel 0..150 deg */
-        c->a0 = 0;
-        c->p0 = 2050;
-        c->a1 = 15708;
-        c->p1 = 3650;
-        c->lo = 0;
-        c->hi = 26180;
-    }
+    uint8_t *d = (uint8_t *)to;
+    const uint8_t *p = (const uint8_t *)rom;
+    while (n--)
+        *d++ = fw_rom_byte(p++);
 }
 
-void settings_defaults(struct settings *s)
+void settings_default_cal(struct settings *s, uint8_t channel)
 {
-    settings_default_cal(s, HAL_PWM_LEFT);
-    settings_default_cal(s, HAL_PWM_RIGHT);
-    s->phi_min = 5000;    /* 0.5 rad, the thesis' limit */
-    s->omega_max = 3000;  /* 3 rad/s: a hobby servo (0.17 s/60 deg = 6 rad/s unloaded) with margin */
-    s->accel_max = 50000; /* 50 rad/s^2 */
-    s->jog_omega = 1000;  /* 1 rad/s */
-    s->jog_accel = 4000;  /* 4 rad/s^2 */
-    s->tick_hz = 50;      /* the servo frame rate */
+    copy_rom(&s->cal[channel], &defaults.cal[channel], (uint8_t)sizeof s->cal[0]);
 }
+
+void settings_defaults(struct settings *s) { copy_rom(s, &defaults, (uint8_t)sizeof *s); }
 
 uint8_t settings_tick_hz_ok(uint16_t hz)
 {
@@ -58,24 +53,29 @@ uint8_t settings_check(const struct settings *s)
     return E_OK;
 }
 
-static void put_cal(uint8_t *p, const struct servo_cal *c)
-{
-    fw_put_u16(p + 0, (uint16_t)c->a0);
-    fw_put_u16(p + 2, c->p0);
-    fw_put_u16(p + 4, (uint16_t)c->a1);
-    fw_put_u16(p + 6, c->p1);
-    fw_put_u16(p + 8, (uint16_t)c->lo);
-    fw_put_u16(p + 10, (uint16_t)c->hi);
-}
+/* The record holds the 18 16-bit fields of struct settings in struct order,
+ * except that each calibration is stored a0, p0, a1, p1, lo, hi while the
+ * struct has a0, a1, p0, p1, lo, hi: word k of the record is a word
+ * of the struct: copy_words() maps them. */
+#define SETTINGS_WORDS 18u
+typedef char settings_are_18_words[(sizeof(struct settings) == 2u * SETTINGS_WORDS) ? 1 : -1];
 
-static void get_cal(const uint8_t *p, struct servo_cal *c)
+/* Record words <-> struct words, in either direction (w is only read when
+ * encoding). */
+static void copy_words(uint8_t *rec, uint16_t *w, uint8_t encode)
 {
-    c->a0 = fw_get_i16(p + 0);
-    c->p0 = fw_get_u16(p + 2);
-    c->a1 = fw_get_i16(p + 4);
-    c->p1 = fw_get_u16(p + 6);
-    c->lo = fw_get_i16(p + 8);
-    c->hi = fw_get_i16(p + 10);
+    uint8_t i, j = 0, k;
+    for (i = 0; i < SETTINGS_WORDS; i++) {
+        k = i;
+        if (i < 12u && (j == 1u || j == 2u))
+            k = (uint8_t)(i + 3u - 2u * j); /* 1 <-> 2 */
+        if (++j == 6u)
+            j = 0;
+        if (encode)
+            fw_put_u16(rec + 4u + 2u * i, w[k]);
+        else
+            w[k] = fw_get_u16(rec + 4u + 2u * i);
+    }
 }
 
 void settings_encode(const struct settings *s, uint16_t seq, uint8_t *rec)
@@ -86,14 +86,7 @@ void settings_encode(const struct settings *s, uint16_t seq, uint8_t *rec)
     rec[0] = SETTINGS_MAGIC;
     rec[1] = SETTINGS_VERSION;
     fw_put_u16(rec + 2, seq);
-    put_cal(rec + 4, &s->cal[0]);
-    put_cal(rec + 16, &s->cal[1]);
-    fw_put_u16(rec + 28, s->phi_min);
-    fw_put_u16(rec + 30, s->omega_max);
-    fw_put_u16(rec + 32, s->accel_max);
-    fw_put_u16(rec + 34, s->jog_omega);
-    fw_put_u16(rec + 36, s->jog_accel);
-    fw_put_u16(rec + 38, s->tick_hz);
+    copy_words(rec, (uint16_t *)(uintptr_t)(const void *)s, 1);
     fw_put_u32(rec + 44, crc32_buf(rec, 44));
 }
 
@@ -104,14 +97,7 @@ uint8_t settings_decode(const uint8_t *rec, struct settings *s, uint16_t *seq)
         return E_BAD_ARGUMENT;
     if (crc32_buf(rec, 44) != fw_get_u32(rec + 44))
         return E_BAD_ARGUMENT;
-    get_cal(rec + 4, &t.cal[0]);
-    get_cal(rec + 16, &t.cal[1]);
-    t.phi_min = fw_get_u16(rec + 28);
-    t.omega_max = fw_get_u16(rec + 30);
-    t.accel_max = fw_get_u16(rec + 32);
-    t.jog_omega = fw_get_u16(rec + 34);
-    t.jog_accel = fw_get_u16(rec + 36);
-    t.tick_hz = fw_get_u16(rec + 38);
+    copy_words((uint8_t *)(uintptr_t)rec, (uint16_t *)(void *)&t, 0);
     if (settings_check(&t) != E_OK)
         return E_BAD_ARGUMENT;
     *s = t;

@@ -116,29 +116,22 @@ static uint16_t set_addr(uint8_t copy) { return (uint16_t)(ST_SET_BASE + copy * 
 uint8_t store_load_settings(struct store *st, struct settings *s)
 {
     uint8_t rec[SETTINGS_RECORD_SIZE];
-    struct settings cand[2];
-    uint16_t seq[2];
-    uint8_t ok[2], c;
+    struct settings t;
+    uint16_t seq;
+    uint8_t c;
+    settings_defaults(s);
+    st->set_copy = ST_NONE;
+    st->set_seq = 0;
+    /* copy 1 wins over copy 0 only when it is newer */
     for (c = 0; c < 2u; c++) {
         store_read(set_addr(c), rec, SETTINGS_RECORD_SIZE);
-        ok[c] = settings_decode(rec, &cand[c], &seq[c]) == E_OK;
+        if (settings_decode(rec, &t, &seq) == E_OK && (st->set_copy == ST_NONE || newer(seq, st->set_seq))) {
+            *s = t;
+            st->set_copy = c;
+            st->set_seq = seq;
+        }
     }
-    if (ok[0] && ok[1])
-        c = newer(seq[1], seq[0]) ? 1u : 0u;
-    else if (ok[0])
-        c = 0;
-    else if (ok[1])
-        c = 1;
-    else {
-        settings_defaults(s);
-        st->set_copy = ST_NONE;
-        st->set_seq = 0;
-        return 0;
-    }
-    *s = cand[c];
-    st->set_copy = c;
-    st->set_seq = seq[c];
-    return 1;
+    return st->set_copy != ST_NONE;
 }
 
 uint8_t store_save_settings(struct store *st, const struct settings *s)
