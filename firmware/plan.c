@@ -140,48 +140,55 @@ static uint8_t point_ok(int32_t phi, int32_t beta, const struct settings *s)
     return E_OK;
 }
 
-uint8_t plan_check_limits(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s)
-{
-    int32_t phi0 = h->load_phi, beta0 = h->load_beta;
-    uint8_t i, err;
-    if (h->accel > s->accel_max)
-        return E_PLAN_ACCEL;
-    err = point_ok(phi0, beta0, s);
-    if (err != E_OK)
-        return err;
-    for (i = 0; i < h->step_count; i++) {
-        struct plan_step st;
-        struct seg g;
-        plan_read_step(src, i, &st);
-        err = point_ok(st.phi, st.beta, s);
-        if (err != E_OK)
-            return err;
-        if (st.omega > s->omega_max)
-            return E_PLAN_SPEED;
-        if (seg_setup(&g, phi0, beta0, st.phi, st.beta, st.omega, h->accel) != 0u)
-            return E_PLAN_DURATION;
-        phi0 = st.phi;
-        beta0 = st.beta;
-    }
-    return E_OK;
-}
-
-uint32_t plan_duration_ms(const struct plan_src *src, const struct plan_hdr *h)
+/* One walk over the steps for both: with s, every check against the
+ * settings (the first failing one is returned); the duration in ms into
+ * *ms when the walk completes. */
+static uint8_t walk(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s, uint32_t *ms_out)
 {
     int32_t phi0 = h->load_phi, beta0 = h->load_beta;
     uint32_t us = 0, ms = 0;
-    uint8_t i;
+    uint8_t i, err;
+    if (s) {
+        if (h->accel > s->accel_max)
+            return E_PLAN_ACCEL;
+        err = point_ok(phi0, beta0, s);
+        if (err != E_OK)
+            return err;
+    }
     for (i = 0; i < h->step_count; i++) {
         struct plan_step st;
         struct seg g;
         plan_read_step(src, i, &st);
+        if (s) {
+            err = point_ok(st.phi, st.beta, s);
+            if (err != E_OK)
+                return err;
+            if (st.omega > s->omega_max)
+                return E_PLAN_SPEED;
+        }
         if (seg_setup(&g, phi0, beta0, st.phi, st.beta, st.omega, h->accel) == 0u)
             us += g.t_total;
+        else if (s)
+            return E_PLAN_DURATION;
         us += (uint32_t)st.dwell * PLAN_DWELL_US;
         ms += us / 1000u;
         us %= 1000u;
         phi0 = st.phi;
         beta0 = st.beta;
     }
-    return ms + (us + 500u) / 1000u;
+    *ms_out = ms + (us + 500u) / 1000u;
+    return E_OK;
+}
+
+uint8_t plan_check_limits(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s)
+{
+    uint32_t ms;
+    return walk(src, h, s, &ms);
+}
+
+uint32_t plan_duration_ms(const struct plan_src *src, const struct plan_hdr *h)
+{
+    uint32_t ms = 0;
+    walk(src, h, 0, &ms);
+    return ms;
 }
