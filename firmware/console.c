@@ -52,39 +52,34 @@ static uint8_t channel_of(const char *tok) { return lookup(tok, w_channels); }
 static uint8_t parse_num(const char *s, uint8_t decimals, int32_t lo, int32_t hi, int32_t *out)
 {
     int32_t v = 0;
-    uint8_t neg = 0, digits = 0, frac = 0, seen_point = 0, round_up = 0;
-    if (!s)
-        return 0;
-    if (*s == '+' || *s == '-') {
-        neg = *s == '-';
-        s++;
-    }
+    uint8_t neg = 0, digits = 0, point = 0, beyond = 0, round_up = 0, d;
+    if (*s == '+' || *s == '-')
+        neg = *s++ == '-';
     for (; *s; s++) {
-        if (*s == '.') {
-            if (seen_point)
-                return 0;
-            seen_point = 1;
+        if (*s == '.' && !point) {
+            point = 1;
             continue;
         }
-        if (*s < '0' || *s > '9')
+        d = (uint8_t)(*s - '0');
+        if (d > 9u)
             return 0;
         digits++;
-        if (seen_point && frac >= decimals) {
-            if (frac == decimals && *s >= '5')
-                round_up = 1;
-            if (frac <= decimals)
-                frac++;
-            continue;
+        if (point) {
+            if (decimals == 0u) { /* beyond the kept digits: the first one rounds */
+                if (!beyond)
+                    round_up = d >= 5u;
+                beyond = 1;
+                continue;
+            }
+            decimals--;
         }
         if (v > INT32_C(10000000))
             return 0;
-        v = v * 10 + (*s - '0');
-        if (seen_point)
-            frac++;
+        v = v * 10 + d;
     }
     if (digits == 0u)
         return 0;
-    for (; frac < decimals; frac++) {
+    for (; decimals; decimals--) {
         if (v > INT32_C(10000000))
             return 0;
         v *= 10;
@@ -124,6 +119,7 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 #define F_HEX2 "\010"  /* 2 hex digits */
 #define F_ROM "\011"   /* a ROM string (const char *) */
 #define A(x) ((int32_t)(x))
+#define UNKNOWN INT32_MIN /* an angle argument printed as "?" */
 
 static void pr(struct fw *fw, const char *fmt, ...)
 {
@@ -142,6 +138,10 @@ static void pr(struct fw *fw, const char *fmt, ...)
             out_rom(o, va_arg(ap, const char *));
         } else {
             v = va_arg(ap, int32_t);
+            if (v == UNKNOWN) {
+                out_char(o, '?');
+                continue;
+            }
             if (c == 2u) {
                 v = kin_e4_to_cdeg(v);
                 v = v >= 0 ? (v + 1) / 2 : -((-v + 1) / 2);
@@ -202,21 +202,12 @@ static const char *state_name(const struct fw *fw)
 void console_status(struct fw *fw)
 {
     struct exec *ex = &fw->ex;
-    uint8_t ch, have = fw->st.active != ST_NONE;
-    pr(fw, FW_STR("<" F_ROM "|phi:"), state_name(fw));
-    if (ex->pose_known)
-        pr(fw, FW_STR(F_DEG "|beta:" F_DEG), A(ex->phi), A(ex->beta));
-    else
-        pr(fw, FW_STR("?|beta:?"));
-    for (ch = 0; ch < 2u; ch++) {
-        pr(fw, FW_STR("|" F_ROM ":"), chan_name(ch));
-        if (ex->pose_known)
-            pr(fw, FW_STR(F_DEG2),
-               A(ch == HAL_PWM_LEFT ? kin_psi2_left(ex->phi, ex->beta) : kin_psi2_right(ex->phi, ex->beta)));
-        else
-            pr(fw, FW_STR("?"));
-        pr(fw, FW_STR("," F_US), A(ex->pulse[ch]));
-    }
+    int32_t phi = ex->phi, beta = ex->beta, l2 = kin_psi2_left(phi, beta), r2 = kin_psi2_right(phi, beta);
+    uint8_t have = fw->st.active != ST_NONE;
+    if (!ex->pose_known)
+        phi = beta = l2 = r2 = UNKNOWN;
+    pr(fw, FW_STR("<" F_ROM "|phi:" F_DEG "|beta:" F_DEG "|left:" F_DEG2 "," F_US "|right:" F_DEG2 "," F_US),
+       state_name(fw), phi, beta, l2, A(ex->pulse[HAL_PWM_LEFT]), r2, A(ex->pulse[HAL_PWM_RIGHT]));
     if (have)
         pr(fw, FW_STR("|plan:" F_HEX8), A(fw->plan.id));
     else
