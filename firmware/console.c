@@ -512,18 +512,19 @@ static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+/* printed with pr(): "\n" ends a line (CR LF); it holds no control byte */
 static const char help_text[] FW_ROM =
-    "commands (one per line; replies ok or error:<code> <text>):\r\n"
-    "  status | ?                 state, phi, beta, palms (deg, us), plan, step\r\n"
-    "  jog [rel] left|right <deg> move one palm (absolute, or relative with rel)\r\n"
-    "  jog [rel] [phi <deg>] [beta <deg>]\r\n"
-    "  pulse left|right <us>      raw pulse, for calibration\r\n"
-    "  cal left|right <deg>       this pulse is that palm angle (left 90/180, right 0/90)\r\n"
-    "  cal show | cal save | cal reset [left|right]\r\n"
-    "  plan info | upload | run [count, 0 = until stop]\r\n"
-    "  hold | resume | stop | home | speed [percent] | limits\r\n"
-    "  set [name value] | save    options; save stores calibration and options\r\n"
-    "real-time: ? status, ! hold, ~ resume, Ctrl-X stop\r\n";
+    "commands (one per line; replies ok or error:<code> <text>):\n"
+    "  status | ?                 state, phi, beta, palms (deg, us), plan, step\n"
+    "  jog [rel] left|right <deg> move one palm (absolute, or relative with rel)\n"
+    "  jog [rel] [phi <deg>] [beta <deg>]\n"
+    "  pulse left|right <us>      raw pulse, for calibration\n"
+    "  cal left|right <deg>       this pulse is that palm angle (left 90/180, right 0/90)\n"
+    "  cal show | cal save | cal reset [left|right]\n"
+    "  plan info | upload | run [count, 0 = until stop]\n"
+    "  hold | resume | stop | home | speed [percent] | limits\n"
+    "  set [name value] | save    options; save stores calibration and options\n"
+    "real-time: ? status, ! hold, ~ resume, Ctrl-X stop\n";
 
 /* The commands, in the order of the switch in console_line, and the word
  * count each needs (0: the command checks its arguments itself). A line
@@ -545,7 +546,7 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
         return E_UNKNOWN_COMMAND;
     switch (c) {
     case C_HELP:
-        out_rom(&fw->out, help_text);
+        pr(fw, help_text);
         return E_OK;
     case C_STATUS:
         console_status(fw);

@@ -33,50 +33,36 @@ void out_ram(struct out *o, const char *s)
         out_char(o, *s++);
 }
 
-void out_u32(struct out *o, uint32_t v)
+/* m in decimal, with a point before the last `decimals` digits (at least
+ * one digit before the point). */
+static void out_digits(struct out *o, uint32_t m, uint8_t decimals)
 {
     char d[10];
     uint8_t n = 0;
     do {
-        d[n++] = (char)('0' + (v % 10u));
-        v /= 10u;
-    } while (v);
-    while (n)
+        d[n++] = (char)('0' + (m % 10u));
+        m /= 10u;
+    } while (m || n <= decimals);
+    while (n) {
+        if (n == decimals)
+            out_char(o, '.');
         out_char(o, d[--n]);
-}
-
-void out_i32(struct out *o, int32_t v)
-{
-    if (v < 0) {
-        out_char(o, '-');
-        out_u32(o, (uint32_t)0 - (uint32_t)v);
-    } else {
-        out_u32(o, (uint32_t)v);
     }
 }
+
+void out_u32(struct out *o, uint32_t v) { out_digits(o, v, 0); }
 
 void out_fixed(struct out *o, int32_t v, uint8_t decimals)
 {
-    uint32_t m, p = 1;
-    uint8_t i;
-    for (i = 0; i < decimals; i++)
-        p *= 10u;
+    uint32_t m = (uint32_t)v;
     if (v < 0) {
         out_char(o, '-');
-        m = (uint32_t)0 - (uint32_t)v;
-    } else {
-        m = (uint32_t)v;
+        m = (uint32_t)0 - m;
     }
-    out_u32(o, m / p);
-    if (decimals) {
-        uint32_t f = m % p;
-        out_char(o, '.');
-        while (p > 1u) {
-            p /= 10u;
-            out_char(o, (char)('0' + (f / p) % 10u));
-        }
-    }
+    out_digits(o, m, decimals);
 }
+
+void out_i32(struct out *o, int32_t v) { out_fixed(o, v, 0); }
 
 void out_hex(struct out *o, uint32_t v, uint8_t digits)
 {
