@@ -3,7 +3,7 @@
 # from the top-level CMakeLists.txt with add_subdirectory(tools/simavr).
 #
 # Targets (all in ${CMAKE_BINARY_DIR}):
-#   palmorient-uno.elf / .hex       the board firmware (avr-gcc -Os -flto -mcall-prologues -mrelax)
+#   palmorient-uno.elf / .hex       the board firmware (avr-gcc -Os, -flto and size flags below)
 #   palmorient-uno-probe.elf        the same with probe pins (PB0 around fw_tick,
 #                                   PB3 in the PWM-update interrupt) for the bench
 #   uno_sim                         the libsimavr harness (pty + edge log)
@@ -34,10 +34,13 @@ endif()
 
 file(GLOB PALM_UNO_CORE CONFIGURE_DEPENDS ${PALM_ROOT}/firmware/*.c)
 file(GLOB PALM_UNO_BOARD CONFIGURE_DEPENDS ${PALM_ROOT}/boards/uno/*.c)
-# -flto, -mcall-prologues and -mrelax for size (docs/boards/uno.md, "Budgets");
+# For size (docs/boards/uno.md, "Budgets"): -flto, -mcall-prologues, -mrelax,
+# -mstrict-X, -fno-move-loop-invariants (-fno-inline-small-functions would save
+# ~80 bytes more, but inlines less on the tick path);
 # platformio.ini's env:uno and env:nanoatmega328 carry the same build_flags.
 set(PALM_UNO_FLAGS -mmcu=atmega328p -DF_CPU=16000000UL -std=c99 -Os -g -Wall -Wextra -Wconversion -Werror
-    -ffunction-sections -fdata-sections -flto -mcall-prologues -mrelax -fstack-usage -I${PALM_ROOT}/firmware)
+    -ffunction-sections -fdata-sections -flto -mcall-prologues -mrelax -mstrict-X -fno-move-loop-invariants
+    -fstack-usage -I${PALM_ROOT}/firmware)
 
 foreach(variant uno uno-probe)
   set(extra)
