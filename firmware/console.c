@@ -121,12 +121,13 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 #define A(x) ((int32_t)(x))
 #define UNKNOWN INT32_MIN /* an angle argument printed as "?" */
 
-static void pr(struct fw *fw, const char *fmt, ...)
+/* The printer of pr() and pr_fields(): the arguments come from *ap, or,
+ * when base is not NULL, from 16-bit fields of the struct at base, at the
+ * byte offsets listed in ROM at offs (F_DEG signed, the others unsigned). */
+static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, const uint8_t *offs)
 {
     struct out *o = &fw->out;
-    va_list ap;
     uint8_t c;
-    va_start(ap, fmt);
     while ((c = fw_rom_byte(fmt)) != 0u) {
         int32_t v;
         fmt++;
@@ -135,9 +136,14 @@ static void pr(struct fw *fw, const char *fmt, ...)
         } else if (c > 9u) {
             out_char(o, (char)c);
         } else if (c == 9u) {
-            out_rom(o, va_arg(ap, const char *));
+            out_rom(o, va_arg(*ap, const char *));
         } else {
-            v = va_arg(ap, int32_t);
+            if (base) {
+                const uint16_t *f = (const uint16_t *)(const void *)((const uint8_t *)base + fw_rom_byte(offs++));
+                v = c == 1u ? (int32_t)(int16_t)*f : (int32_t)*f;
+            } else {
+                v = va_arg(*ap, int32_t);
+            }
             if (v == UNKNOWN) {
                 out_char(o, '?');
                 continue;
@@ -171,7 +177,20 @@ static void pr(struct fw *fw, const char *fmt, ...)
             }
         }
     }
+}
+
+static void pr(struct fw *fw, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    emit(fw, fmt, &ap, 0, 0);
     va_end(ap);
+}
+
+/* A format without F_ROM whose arguments are struct fields (emit). */
+static void pr_fields(struct fw *fw, const char *fmt, const void *base, const uint8_t *offs)
+{
+    emit(fw, fmt, 0, base, offs);
 }
 
 static const char s_left[] FW_ROM = "left";
@@ -218,14 +237,16 @@ void console_status(struct fw *fw)
        A(ex->override_pct));
 }
 
+#define CAL_OFF(field) ((uint8_t)offsetof(struct servo_cal, field))
+static const uint8_t cal_off[] FW_ROM = {CAL_OFF(a0), CAL_OFF(p0), CAL_OFF(a1), CAL_OFF(p1), CAL_OFF(lo), CAL_OFF(hi)};
+
 static void cal_line(struct fw *fw, uint8_t ch)
 {
     const struct servo_cal *c = &fw->set.cal[ch];
-    pr(fw,
-       FW_STR("cal " F_ROM ": " F_DEG " deg = " F_US " us, " F_DEG " deg = " F_US " us, travel " F_DEG ".." F_DEG
-              " deg (" F_US ".." F_US " us)\n"),
-       chan_name(ch), A(c->a0), A(c->p0), A(c->a1), A(c->p1), A(c->lo), A(c->hi),
-       A(kin_pulse(c, INT32_C(2) * c->lo)), A(kin_pulse(c, INT32_C(2) * c->hi)));
+    pr(fw, FW_STR("cal " F_ROM ": "), chan_name(ch));
+    pr_fields(fw, FW_STR(F_DEG " deg = " F_US " us, " F_DEG " deg = " F_US " us, travel " F_DEG ".." F_DEG " deg ("), c,
+              cal_off);
+    pr(fw, FW_STR(F_US ".." F_US " us)\n"), A(kin_pulse(c, INT32_C(2) * c->lo)), A(kin_pulse(c, INT32_C(2) * c->hi)));
 }
 
 static void cal_lines(struct fw *fw)
@@ -254,18 +275,21 @@ static uint16_t *opt_field(struct settings *s, uint8_t i)
 
 static void opt_print(struct fw *fw, uint8_t i)
 {
-    const char *name = w_opts;
-    uint16_t v = *opt_field(&fw->set, i);
+    const char *name = w_opts, *fmt;
     uint8_t k;
     for (k = 0; k < i; k++)
         while (fw_rom_byte(name++) != 0u)
             ;
+    pr(fw, FW_STR(F_ROM " "), name);
     if (i <= 4u)
-        pr(fw, FW_STR(F_ROM " " F_DEG " deg\n"), name, A((int16_t)v));
+        fmt = FW_STR(F_DEG " deg\n");
     else if (i == OPT_TICK_HZ)
-        pr(fw, FW_STR(F_ROM " " F_U " Hz\n"), name, A(v));
+        fmt = FW_STR(F_U " Hz\n");
+    else if (i & 1u)
+        fmt = FW_STR(F_MILLI " rad/s\n");
     else
-        pr(fw, FW_STR(F_ROM " " F_MILLI " rad/s" F_ROM "\n"), name, A(v), (i & 1u) ? FW_STR("") : FW_STR("^2"));
+        fmt = FW_STR(F_MILLI " rad/s^2\n");
+    pr_fields(fw, fmt, &fw->set, &opt_off[i]);
 }
 
 static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
@@ -304,14 +328,13 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
 
 static uint8_t cmd_limits(struct fw *fw)
 {
-    const struct settings *s = &fw->set;
-    pr(fw,
-       FW_STR("limits: phi >= " F_DEG " deg, left " F_DEG ".." F_DEG " deg, right " F_DEG ".." F_DEG
-              " deg, omega <= " F_MILLI " rad/s, accel <= " F_MILLI " rad/s^2, jog " F_MILLI " rad/s " F_MILLI
-              " rad/s^2, tick " F_U " Hz, speed " F_U "%\n"),
-       A(s->phi_min), A(s->cal[HAL_PWM_LEFT].lo), A(s->cal[HAL_PWM_LEFT].hi), A(s->cal[HAL_PWM_RIGHT].lo),
-       A(s->cal[HAL_PWM_RIGHT].hi), A(s->omega_max), A(s->accel_max), A(s->jog_omega), A(s->jog_accel),
-       A(s->tick_hz), A(fw->ex.override_pct));
+    /* the fields in the order of opt_off */
+    pr_fields(fw,
+              FW_STR("limits: phi >= " F_DEG " deg, left " F_DEG ".." F_DEG " deg, right " F_DEG ".." F_DEG
+                     " deg, omega <= " F_MILLI " rad/s, accel <= " F_MILLI " rad/s^2, jog " F_MILLI " rad/s " F_MILLI
+                     " rad/s^2, tick " F_U " Hz"),
+              &fw->set, opt_off);
+    pr(fw, FW_STR(", speed " F_U "%\n"), A(fw->ex.override_pct));
     return E_OK;
 }
 
