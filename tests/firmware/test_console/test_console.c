@@ -270,6 +270,31 @@ static void test_pose_unknown_after_wild_pulses(void)
     TEST_ASSERT_NOT_NULL(strstr(cmd("status"), "<Idle|phi:90.00"));
 }
 
+/* Every code's text is the one in errors.h's list (errors.c walks a packed
+ * table); a code not in the list has "unknown error". */
+static void test_error_texts_match_the_list(void)
+{
+    static const struct {
+        int code;
+        const char *text;
+    } list[] = {
+#define X_ENTRY(name, code, text) {code, text},
+        FW_ERROR_LIST(X_ENTRY)
+#undef X_ENTRY
+    };
+    unsigned i;
+    int code, listed;
+    for (i = 0; i < sizeof list / sizeof list[0]; i++)
+        TEST_ASSERT_EQUAL_STRING(list[i].text, fw_error_text((uint8_t)list[i].code));
+    for (code = 0; code < 256; code++) {
+        listed = 0;
+        for (i = 0; i < sizeof list / sizeof list[0]; i++)
+            listed |= list[i].code == code;
+        if (!listed)
+            TEST_ASSERT_EQUAL_STRING("unknown error", fw_error_text((uint8_t)code));
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -287,5 +312,6 @@ int main(void)
     RUN_TEST(test_speed_set_limits);
     RUN_TEST(test_plan_commands_without_a_plan);
     RUN_TEST(test_pose_unknown_after_wild_pulses);
+    RUN_TEST(test_error_texts_match_the_list);
     return UNITY_END();
 }

@@ -104,6 +104,52 @@ static void test_settings_record_uses_a_real_crc(void)
     TEST_ASSERT_TRUE(settings_decode(rec, &t, &seq) != E_OK);
 }
 
+/* The record byte by byte as settings.h documents it (a field-by-field
+ * reading of the comment, not of settings.c), with every field distinct. */
+static void test_settings_record_layout(void)
+{
+    static const uint16_t w[18] = {0x0102, 0x0304, 0x0506, 0x0708, 0x090A, 0x0B0C, 0x1112, 0x1314, 0x1516,
+                                   0x1718, 0x191A, 0x1B1C, 0x2122, 0x2324, 0x2526, 0x2728, 0x292A, 0x2B2C};
+    uint8_t rec[SETTINGS_RECORD_SIZE], want[SETTINGS_RECORD_SIZE];
+    struct settings s, t;
+    uint16_t seq;
+    int i, ch;
+    for (ch = 0; ch < 2; ch++) {
+        s.cal[ch].a0 = (int16_t)w[6 * ch + 0];
+        s.cal[ch].p0 = w[6 * ch + 1];
+        s.cal[ch].a1 = (int16_t)w[6 * ch + 2];
+        s.cal[ch].p1 = w[6 * ch + 3];
+        s.cal[ch].lo = (int16_t)w[6 * ch + 4];
+        s.cal[ch].hi = (int16_t)w[6 * ch + 5];
+    }
+    s.phi_min = w[12];
+    s.omega_max = w[13];
+    s.accel_max = w[14];
+    s.jog_omega = w[15];
+    s.jog_accel = w[16];
+    s.tick_hz = w[17];
+    memset(want, 0, sizeof want);
+    want[0] = SETTINGS_MAGIC;
+    want[1] = SETTINGS_VERSION;
+    want[2] = 0x34;
+    want[3] = 0x12;
+    for (i = 0; i < 18; i++) {
+        want[4 + 2 * i] = (uint8_t)(w[i] & 0xFFu);
+        want[5 + 2 * i] = (uint8_t)(w[i] >> 8);
+    }
+    fw_put_u32(want + 44, crc32_buf(want, 44));
+    settings_encode(&s, 0x1234, rec);
+    TEST_ASSERT_EQUAL_INT(0, memcmp(want, rec, sizeof rec));
+    /* a usable record decodes back field by field */
+    settings_defaults(&s);
+    s.cal[1].p1 = 3651;
+    s.jog_accel = 4001;
+    settings_encode(&s, 9, rec);
+    TEST_ASSERT_EQUAL(E_OK, settings_decode(rec, &t, &seq));
+    TEST_ASSERT_EQUAL_INT(0, memcmp(&s, &t, sizeof s));
+    TEST_ASSERT_EQUAL(9, seq);
+}
+
 static void test_unchanged_bytes_are_not_rewritten(void)
 {
     long before;
@@ -269,5 +315,6 @@ int main(void)
     RUN_TEST(test_power_cut_at_every_byte_of_an_upload);
     RUN_TEST(test_corrupt_active_slot_falls_back_to_the_other);
     RUN_TEST(test_layout_fits_the_atmega328p_eeprom);
+    RUN_TEST(test_settings_record_layout);
     return UNITY_END();
 }
