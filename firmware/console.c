@@ -122,8 +122,11 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 #define UNKNOWN INT32_MIN /* an angle argument printed as "?" */
 
 /* The printer of pr() and pr_fields(): the arguments come from *ap, or,
- * when base is not NULL, from 16-bit fields of the struct at base, at the
- * byte offsets listed in ROM at offs (F_DEG signed, the others unsigned). */
+ * when base is not NULL, from fields of the struct at base, at the byte
+ * offsets (< 64) listed in ROM at offs: 16-bit fields (F_DEG signed, the
+ * others unsigned), or with FLD_8 unsigned 8-bit, with FLD_32 32-bit. */
+#define FLD_8 0x40u
+#define FLD_32 0x80u
 static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, const uint8_t *offs)
 {
     struct out *o = &fw->out;
@@ -139,8 +142,16 @@ static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, 
             out_rom(o, va_arg(*ap, const char *));
         } else {
             if (base) {
-                const uint16_t *f = (const uint16_t *)(const void *)((const uint8_t *)base + fw_rom_byte(offs++));
-                v = c == 1u ? (int32_t)(int16_t)*f : (int32_t)*f;
+                uint8_t off = fw_rom_byte(offs++);
+                const void *f = (const uint8_t *)base + (off & 0x3Fu);
+                if (off & FLD_8)
+                    v = *(const uint8_t *)f;
+                else if (off & FLD_32)
+                    v = *(const int32_t *)f;
+                else if (c == 1u)
+                    v = *(const int16_t *)f;
+                else
+                    v = *(const uint16_t *)f;
             } else {
                 v = va_arg(*ap, int32_t);
             }
@@ -464,6 +475,12 @@ static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
     return plan_check_limits(src, &fw->plan, &fw->set);
 }
 
+#define HDR_OFF(field, size) ((uint8_t)(offsetof(struct plan_hdr, field) | (size)))
+static const uint8_t hdr_off[] FW_ROM = {HDR_OFF(step_count, FLD_8), HDR_OFF(flags, FLD_8), HDR_OFF(start, FLD_8),
+                                         HDR_OFF(goal, FLD_8),       HDR_OFF(edge_count, FLD_8), HDR_OFF(load_phi, 0),
+                                         HDR_OFF(load_beta, 0),      HDR_OFF(accel, 0),        HDR_OFF(mu_max, 0)};
+typedef char plan_hdr_fields_below_64[(offsetof(struct plan_hdr, mu_max) < 64u) ? 1 : -1];
+
 static uint8_t cmd_plan_info(struct fw *fw, char **tok)
 {
     struct plan_src src;
@@ -476,13 +493,13 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
         pr(fw, FW_STR("plan: none\n"));
         return E_OK;
     }
-    pr(fw,
-       FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U " steps " F_U " flags " F_HEX2
-              " start " F_HEX2 " goal " F_HEX2 " edges " F_U "\nplan: load phi " F_DEG " beta " F_DEG
-              " deg, accel " F_MILLI " rad/s^2, mu_max " F_FIX4 ", duration " F_U " ms, fits "),
-       A(h->id), A(fw->st.active), A(fw->st.gen[fw->st.active]), A(src.len), A(h->step_count), A(h->flags),
-       A(h->start), A(h->goal), A(h->edge_count), A(h->load_phi), A(h->load_beta), A(h->accel), A(h->mu_max),
-       A(plan_duration_ms(&src, h)));
+    pr(fw, FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U), A(h->id), A(fw->st.active),
+       A(fw->st.gen[fw->st.active]), A(src.len));
+    pr_fields(fw,
+              FW_STR(" steps " F_U " flags " F_HEX2 " start " F_HEX2 " goal " F_HEX2 " edges " F_U
+                     "\nplan: load phi " F_DEG " beta " F_DEG " deg, accel " F_MILLI " rad/s^2, mu_max " F_FIX4),
+              h, hdr_off);
+    pr(fw, FW_STR(", duration " F_U " ms, fits "), A(plan_duration_ms(&src, h)));
     if (fit == E_OK)
         pr(fw, FW_STR("yes\n"));
     else
