@@ -31,25 +31,33 @@ void plan_read_step(const struct plan_src *src, uint8_t index, struct plan_step 
     st->omega = fw_get_u16(b + 6);
 }
 
-/* Does the step from (phi0, beta0) to its end point fit its kind? */
+/* Does the step from (phi0, beta0) to its end point fit its kind?
+ *   tilt cw:  ends with the right palm horizontal: dphi = 0, beta = -round(beta_max)
+ *   tilt ccw: ends with the left palm horizontal:  dphi = 0, beta = +round(beta_max)
+ *     (both within one unit)
+ *   squeeze-hold left:  psi_L constant: dbeta = -dphi/2 (2 dbeta + dphi within 4)
+ *   squeeze-hold right: psi_R constant: dbeta = +dphi/2 (2 dbeta - dphi within 4)
+ *   move: any end point.
+ * The odd kinds add, the even ones subtract. */
 static uint8_t step_shape_ok(const struct plan_step *st, int32_t phi0, int32_t beta0)
 {
-    int32_t phi = st->phi, beta = st->beta;
-    int32_t dphi = phi - phi0, dbeta = beta - beta0;
-    switch (st->kind) {
-    case STEP_TILT_CW: /* ends with the right palm horizontal: beta = -round(beta_max) */
-        return dphi == 0 && fw_abs32(beta + plan_beta_max_rounded(phi)) <= 1;
-    case STEP_TILT_CCW: /* ends with the left palm horizontal */
-        return dphi == 0 && fw_abs32(beta - plan_beta_max_rounded(phi)) <= 1;
-    case STEP_SQUEEZE_HOLD_LEFT: /* psi_L constant: dbeta = -dphi/2, within two units */
-        return fw_abs32(2 * dbeta + dphi) <= 4;
-    case STEP_SQUEEZE_HOLD_RIGHT: /* psi_R constant: dbeta = +dphi/2 */
-        return fw_abs32(2 * dbeta - dphi) <= 4;
-    case STEP_MOVE:
+    int32_t phi = st->phi, a, b, lim = 4;
+    uint8_t kind = st->kind;
+    if (kind == STEP_MOVE)
         return 1;
-    default:
+    if (kind == STEP_TILT_CW || kind == STEP_TILT_CCW) {
+        if (phi != phi0)
+            return 0;
+        a = st->beta;
+        b = plan_beta_max_rounded(phi);
+        lim = 1;
+    } else if (kind == STEP_SQUEEZE_HOLD_LEFT || kind == STEP_SQUEEZE_HOLD_RIGHT) {
+        a = 2 * (st->beta - beta0);
+        b = phi - phi0;
+    } else {
         return 0;
     }
+    return fw_abs32((kind & 1u) ? a + b : a - b) <= lim;
 }
 
 uint8_t plan_decode(const struct plan_src *src, struct plan_hdr *h)
