@@ -126,6 +126,8 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
  * offsets (< 64) listed in ROM at offs: 16-bit fields (F_DEG signed, the
  * others unsigned), or with FLD_8 unsigned 8-bit, with FLD_32 32-bit. */
 #define FLD_8 0x40u
+/* digits after the point of F_DEG ... F_FIX4 */
+static const uint8_t code_decimals[] FW_ROM = {2, 2, 1, 3, 4};
 #define FLD_32 0x80u
 static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, const uint8_t *offs)
 {
@@ -157,34 +159,26 @@ static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, 
             }
             if (v == UNKNOWN) {
                 out_char(o, '?');
-                continue;
-            }
-            if (c == 2u) {
-                v = kin_e4_to_cdeg(v);
-                v = v >= 0 ? (v + 1) / 2 : -((-v + 1) / 2);
-            } else if (c == 1u) {
-                v = kin_e4_to_cdeg(v);
-            }
-            switch (c) {
-            case 1:
-            case 2:
-                out_fixed(o, v, 2);
-                break;
-            case 3:
-                out_fixed(o, v * 5, 1);
-                break;
-            case 4:
-                out_fixed(o, v, 3);
-                break;
-            case 5:
-                out_fixed(o, v, 4);
-                break;
-            case 6:
-                out_u32(o, (uint32_t)v);
-                break;
-            default:
+            } else if (c >= 7u) {
                 out_hex(o, (uint32_t)v, c == 7u ? 8u : 2u);
-                break;
+            } else if (c == 6u) {
+                out_u32(o, (uint32_t)v);
+            } else {
+                /* sign and magnitude; angles as kin_e4_to_cdeg, rounded half
+                 * away from zero (never to -0: a negative angle is >= 1 cdeg) */
+                uint32_t m = (uint32_t)v;
+                if (v < 0) {
+                    out_char(o, '-');
+                    m = (uint32_t)0 - m;
+                }
+                if (c <= 2u) {
+                    m = (m * UINT32_C(18000) + UINT32_C(15708)) / UINT32_C(31416);
+                    if (c == 2u)
+                        m = (m + 1u) / 2u;
+                } else if (c == 3u) {
+                    m *= 5u;
+                }
+                out_ufixed(o, m, fw_rom_byte(&code_decimals[c - 1u]));
             }
         }
     }

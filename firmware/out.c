@@ -33,9 +33,7 @@ void out_ram(struct out *o, const char *s)
         out_char(o, *s++);
 }
 
-/* m in decimal, with a point before the last `decimals` digits (at least
- * one digit before the point). */
-static void out_digits(struct out *o, uint32_t m, uint8_t decimals)
+void out_ufixed(struct out *o, uint32_t m, uint8_t decimals)
 {
     char d[10];
     uint8_t n = 0;
@@ -50,7 +48,7 @@ static void out_digits(struct out *o, uint32_t m, uint8_t decimals)
     }
 }
 
-void out_u32(struct out *o, uint32_t v) { out_digits(o, v, 0); }
+void out_u32(struct out *o, uint32_t v) { out_ufixed(o, v, 0); }
 
 void out_fixed(struct out *o, int32_t v, uint8_t decimals)
 {
@@ -59,7 +57,7 @@ void out_fixed(struct out *o, int32_t v, uint8_t decimals)
         out_char(o, '-');
         m = (uint32_t)0 - m;
     }
-    out_digits(o, m, decimals);
+    out_ufixed(o, m, decimals);
 }
 
 void out_i32(struct out *o, int32_t v) { out_fixed(o, v, 0); }

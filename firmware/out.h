@@ -20,6 +20,9 @@ void out_u32(struct out *o, uint32_t v);
 void out_i32(struct out *o, int32_t v);
 /* v / 10^decimals with exactly `decimals` digits after the point. */
 void out_fixed(struct out *o, int32_t v, uint8_t decimals);
+/* m in decimal, with a point before the last `decimals` digits (at least one
+ * digit before the point). */
+void out_ufixed(struct out *o, uint32_t m, uint8_t decimals);
 void out_hex(struct out *o, uint32_t v, uint8_t digits);
 void out_nl(struct out *o); /* "\r\n" and flush */
 /* "error:<code> <text>\r\n" */
