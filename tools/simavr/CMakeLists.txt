@@ -35,11 +35,11 @@ endif()
 file(GLOB PALM_UNO_CORE CONFIGURE_DEPENDS ${PALM_ROOT}/firmware/*.c)
 file(GLOB PALM_UNO_BOARD CONFIGURE_DEPENDS ${PALM_ROOT}/boards/uno/*.c)
 # For size (docs/boards/uno.md, "Budgets"): -flto, -mcall-prologues, -mrelax,
-# -mstrict-X, -fno-move-loop-invariants (-fno-inline-small-functions would save
+# -mstrict-X, -fno-move-loop-invariants, -fno-gcse (-fno-inline-small-functions would save
 # ~80 bytes more, but inlines less on the tick path);
 # platformio.ini's env:uno and env:nanoatmega328 carry the same build_flags.
 set(PALM_UNO_FLAGS -mmcu=atmega328p -DF_CPU=16000000UL -std=c99 -Os -g -Wall -Wextra -Wconversion -Werror
-    -ffunction-sections -fdata-sections -flto -mcall-prologues -mrelax -mstrict-X -fno-move-loop-invariants
+    -ffunction-sections -fdata-sections -flto -mcall-prologues -mrelax -mstrict-X -fno-move-loop-invariants -fno-gcse
     -fstack-usage -I${PALM_ROOT}/firmware)
 
 foreach(variant uno uno-probe)
