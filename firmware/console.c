@@ -353,11 +353,15 @@ static uint8_t pose_allowed(const struct fw *fw, int32_t phi, int32_t beta)
            kin_palm_in_range(&fw->set.cal[HAL_PWM_RIGHT], kin_psi2_right(phi, beta));
 }
 
+/* jog [rel|abs] (phi|beta <deg>)... or jog [rel|abs] left|right <deg>: the
+ * words' index in w_jog selects q[]: the pose, or twice the palm angles. */
+static const char w_jog[] FW_ROM = "phi\0beta\0left\0right\0";
+
 static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
 {
     struct exec *ex = &fw->ex;
-    uint8_t i = 1, rel, ch;
-    int32_t phi = ex->phi, beta = ex->beta, v;
+    uint8_t i = 1, rel, first, w;
+    int32_t q[4], v;
     if (exec_busy(ex))
         return E_BUSY;
     if (!ex->pose_known)
@@ -366,32 +370,30 @@ static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
     if (rel != NONE)
         i++;
     rel = rel == 1u;
-    if (i >= n)
-        return E_BAD_ARGUMENT;
-    ch = channel_of(tok[i]);
-    if (ch != NONE) {
-        int32_t p2[2];
-        p2[HAL_PWM_LEFT] = kin_psi2_left(phi, beta);
-        p2[HAL_PWM_RIGHT] = kin_psi2_right(phi, beta);
-        if (n != i + 2u || !parse_angle(tok[i + 1u], &v))
+    q[0] = ex->phi;
+    q[1] = ex->beta;
+    q[2] = kin_psi2_left(q[0], q[1]);
+    q[3] = kin_psi2_right(q[0], q[1]);
+    first = lookup(tok[i], w_jog); /* NONE when there is no word */
+    if (first == NONE || (first >= 2u && n != i + 2u))
+        return E_BAD_ARGUMENT; /* one palm at a time */
+    do {
+        w = lookup(tok[i], w_jog);
+        if (w == NONE || (w >> 1) != (first >> 1) || i + 1u >= n || !parse_angle(tok[i + 1u], &v))
             return E_BAD_ARGUMENT;
-        p2[ch] = rel ? p2[ch] + 2 * v : 2 * v;
+        if (w >= 2u)
+            v *= 2;
+        q[w] = rel ? q[w] + v : v;
+        i = (uint8_t)(i + 2u);
+    } while (i < n);
+    if (first >= 2u) {
         /* phi = psi_L - psi_R, beta = (psi_L + psi_R - pi) / 2 */
-        phi = fw_div_round(p2[HAL_PWM_LEFT] - p2[HAL_PWM_RIGHT], 2);
-        beta = fw_div_round(p2[HAL_PWM_LEFT] + p2[HAL_PWM_RIGHT] - INT32_C(2) * KIN_PI, 4);
-    } else {
-        do {
-            uint8_t which = lookup(tok[i], FW_STR("phi\0beta\0"));
-            int32_t *p = which ? &beta : &phi;
-            if (which == NONE || i + 1u >= n || !parse_angle(tok[i + 1u], &v))
-                return E_BAD_ARGUMENT;
-            *p = rel ? *p + v : v;
-            i = (uint8_t)(i + 2u);
-        } while (i < n);
+        q[0] = fw_div_round(q[2] - q[3], 2);
+        q[1] = fw_div_round(q[2] + q[3] - INT32_C(2) * KIN_PI, 4);
     }
-    if (!pose_allowed(fw, phi, beta))
+    if (!pose_allowed(fw, q[0], q[1]))
         return E_SOFT_LIMIT;
-    exec_move_to(ex, phi, beta, &fw->set);
+    exec_move_to(ex, q[0], q[1], &fw->set);
     return E_OK;
 }
 
