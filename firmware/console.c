@@ -119,7 +119,7 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 #define F_HEX2 "\010"  /* 2 hex digits */
 #define F_ROM "\011"   /* a ROM string (const char *) */
 #define A(x) ((int32_t)(x))
-#define UNKNOWN INT32_MIN /* an angle argument printed as "?" */
+#define UNKNOWN INT32_MIN /* an angle argument (F_DEG, F_DEG2) printed as "?" */
 
 /* The printer of pr() and pr_fields(): the arguments come from *ap, or,
  * when base is not NULL, from fields of the struct at base, at the byte
@@ -157,7 +157,7 @@ static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, 
             } else {
                 v = va_arg(*ap, int32_t);
             }
-            if (v == UNKNOWN) {
+            if (c <= 2u && v == UNKNOWN) {
                 out_char(o, '?');
             } else if (c >= 7u) {
                 out_hex(o, (uint32_t)v, c == 7u ? 8u : 2u);
