@@ -121,13 +121,14 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 #define A(x) ((int32_t)(x))
 #define UNKNOWN INT32_MIN /* an angle argument (F_DEG, F_DEG2) printed as "?" */
 
+/* digits after the point of F_DEG ... F_FIX4 */
+static const uint8_t code_decimals[] FW_ROM = {2, 2, 1, 3, 4};
+
 /* The printer of pr() and pr_fields(): the arguments come from *ap, or,
  * when base is not NULL, from fields of the struct at base, at the byte
  * offsets (< 64) listed in ROM at offs: 16-bit fields (F_DEG signed, the
  * others unsigned), or with FLD_8 unsigned 8-bit, with FLD_32 32-bit. */
 #define FLD_8 0x40u
-/* digits after the point of F_DEG ... F_FIX4 */
-static const uint8_t code_decimals[] FW_ROM = {2, 2, 1, 3, 4};
 #define FLD_32 0x80u
 static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, const uint8_t *offs)
 {
