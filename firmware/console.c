@@ -302,7 +302,7 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
 {
     uint8_t i = lookup(tok[1], w_opts), err;
     int32_t v;
-    struct settings t;
+    uint16_t *f, old;
     if (n == 1u) {
         for (i = 0; i < N_OPTS; i++)
             opt_print(fw, i);
@@ -318,15 +318,18 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
     }
     if (i == OPT_TICK_HZ && exec_busy(&fw->ex))
         return E_BUSY;
-    t = fw->set;
-    *opt_field(&t, i) = (uint16_t)v;
-    err = settings_check(&t);
-    if (err != E_OK)
+    /* set it in place; the old value back when the settings are unusable */
+    f = opt_field(&fw->set, i);
+    old = *f;
+    *f = (uint16_t)v;
+    err = settings_check(&fw->set);
+    if (err != E_OK) {
+        *f = old;
         return err;
-    fw->set = t;
+    }
     if (i == OPT_TICK_HZ) {
-        exec_set_tick_hz(&fw->ex, t.tick_hz);
-        hal_tick_set_rate(t.tick_hz);
+        exec_set_tick_hz(&fw->ex, fw->set.tick_hz);
+        hal_tick_set_rate(fw->set.tick_hz);
     }
     opt_print(fw, i);
     return E_OK;
