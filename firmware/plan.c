@@ -31,25 +31,33 @@ void plan_read_step(const struct plan_src *src, uint8_t index, struct plan_step 
     st->omega = fw_get_u16(b + 6);
 }
 
-/* Does the step from (phi0, beta0) to its end point fit its kind? */
+/* Does the step from (phi0, beta0) to its end point fit its kind?
+ *   tilt cw:  ends with the right palm horizontal: dphi = 0, beta = -round(beta_max)
+ *   tilt ccw: ends with the left palm horizontal:  dphi = 0, beta = +round(beta_max)
+ *     (both within one unit)
+ *   squeeze-hold left:  psi_L constant: dbeta = -dphi/2 (2 dbeta + dphi within 4)
+ *   squeeze-hold right: psi_R constant: dbeta = +dphi/2 (2 dbeta - dphi within 4)
+ *   move: any end point.
+ * The odd kinds add, the even ones subtract. */
 static uint8_t step_shape_ok(const struct plan_step *st, int32_t phi0, int32_t beta0)
 {
-    int32_t phi = st->phi, beta = st->beta;
-    int32_t dphi = phi - phi0, dbeta = beta - beta0;
-    switch (st->kind) {
-    case STEP_TILT_CW: /* ends with the right palm horizontal: beta = -round(beta_max) */
-        return dphi == 0 && fw_abs32(beta + plan_beta_max_rounded(phi)) <= 1;
-    case STEP_TILT_CCW: /* ends with the left palm horizontal */
-        return dphi == 0 && fw_abs32(beta - plan_beta_max_rounded(phi)) <= 1;
-    case STEP_SQUEEZE_HOLD_LEFT: /* psi_L constant: dbeta = -dphi/2, within two units */
-        return fw_abs32(2 * dbeta + dphi) <= 4;
-    case STEP_SQUEEZE_HOLD_RIGHT: /* psi_R constant: dbeta = +dphi/2 */
-        return fw_abs32(2 * dbeta - dphi) <= 4;
-    case STEP_MOVE:
+    int32_t phi = st->phi, a, b, lim = 4;
+    uint8_t kind = st->kind;
+    if (kind == STEP_MOVE)
         return 1;
-    default:
+    if (kind == STEP_TILT_CW || kind == STEP_TILT_CCW) {
+        if (phi != phi0)
+            return 0;
+        a = st->beta;
+        b = plan_beta_max_rounded(phi);
+        lim = 1;
+    } else if (kind == STEP_SQUEEZE_HOLD_LEFT || kind == STEP_SQUEEZE_HOLD_RIGHT) {
+        a = 2 * (st->beta - beta0);
+        b = phi - phi0;
+    } else {
         return 0;
     }
+    return fw_abs32((kind & 1u) ? a + b : a - b) <= lim;
 }
 
 uint8_t plan_decode(const struct plan_src *src, struct plan_hdr *h)
@@ -140,48 +148,55 @@ static uint8_t point_ok(int32_t phi, int32_t beta, const struct settings *s)
     return E_OK;
 }
 
-uint8_t plan_check_limits(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s)
-{
-    int32_t phi0 = h->load_phi, beta0 = h->load_beta;
-    uint8_t i, err;
-    if (h->accel > s->accel_max)
-        return E_PLAN_ACCEL;
-    err = point_ok(phi0, beta0, s);
-    if (err != E_OK)
-        return err;
-    for (i = 0; i < h->step_count; i++) {
-        struct plan_step st;
-        struct seg g;
-        plan_read_step(src, i, &st);
-        err = point_ok(st.phi, st.beta, s);
-        if (err != E_OK)
-            return err;
-        if (st.omega > s->omega_max)
-            return E_PLAN_SPEED;
-        if (seg_setup(&g, phi0, beta0, st.phi, st.beta, st.omega, h->accel) != 0u)
-            return E_PLAN_DURATION;
-        phi0 = st.phi;
-        beta0 = st.beta;
-    }
-    return E_OK;
-}
-
-uint32_t plan_duration_ms(const struct plan_src *src, const struct plan_hdr *h)
+/* One walk over the steps for both: with s, every check against the
+ * settings (the first failing one is returned); the duration in ms into
+ * *ms when the walk completes. */
+static uint8_t walk(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s, uint32_t *ms_out)
 {
     int32_t phi0 = h->load_phi, beta0 = h->load_beta;
     uint32_t us = 0, ms = 0;
-    uint8_t i;
+    uint8_t i, err;
+    if (s) {
+        if (h->accel > s->accel_max)
+            return E_PLAN_ACCEL;
+        err = point_ok(phi0, beta0, s);
+        if (err != E_OK)
+            return err;
+    }
     for (i = 0; i < h->step_count; i++) {
         struct plan_step st;
         struct seg g;
         plan_read_step(src, i, &st);
+        if (s) {
+            err = point_ok(st.phi, st.beta, s);
+            if (err != E_OK)
+                return err;
+            if (st.omega > s->omega_max)
+                return E_PLAN_SPEED;
+        }
         if (seg_setup(&g, phi0, beta0, st.phi, st.beta, st.omega, h->accel) == 0u)
             us += g.t_total;
+        else if (s)
+            return E_PLAN_DURATION;
         us += (uint32_t)st.dwell * PLAN_DWELL_US;
         ms += us / 1000u;
         us %= 1000u;
         phi0 = st.phi;
         beta0 = st.beta;
     }
-    return ms + (us + 500u) / 1000u;
+    *ms_out = ms + (us + 500u) / 1000u;
+    return E_OK;
+}
+
+uint8_t plan_check_limits(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s)
+{
+    uint32_t ms;
+    return walk(src, h, s, &ms);
+}
+
+uint32_t plan_duration_ms(const struct plan_src *src, const struct plan_hdr *h)
+{
+    uint32_t ms = 0;
+    walk(src, h, 0, &ms);
+    return ms;
 }
