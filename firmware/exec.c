@@ -1,32 +1,247 @@
 #include "exec.h"
+#include "fw_port.h"
 #include "hal.h"
 #include "kin.h"
 
-/* Each servo's calibration constants, prepared again only when the
- * calibration changes, so a tick divides by nothing (kin_pulse_lin). */
-static uint16_t pulse_of(struct exec *ex, const struct settings *s, uint8_t ch, int32_t psi2)
+/* 16 x 16 -> 32 bits. Not inlined: avr-gcc 5.4 turns an inlined product of
+ * parts of 32-bit values into a full 32 x 32 multiplication. */
+#if defined(__GNUC__)
+#define EXEC_NOINLINE __attribute__((noinline))
+#else
+#define EXEC_NOINLINE
+#endif
+static EXEC_NOINLINE uint32_t mul16(uint16_t a, uint16_t b) { return (uint32_t)a * b; }
+static EXEC_NOINLINE int32_t smul16(int16_t a, uint16_t b) { return (int32_t)a * (int32_t)b; }
+
+/* (hi, lo) = (r * 2^16 + rf) * d mod 2^48: a Q48 reciprocal times a time */
+static uint32_t mul48x16(uint32_t r, uint16_t rf, uint16_t d, uint16_t *lo)
 {
-    if (!kin_lin_fresh(&ex->lin[ch], &s->cal[ch]))
-        kin_lin_init(&ex->lin[ch], &s->cal[ch]);
-    return kin_pulse_lin(&ex->lin[ch], &s->cal[ch], psi2);
+    uint32_t p0 = mul16(rf, d);
+    *lo = (uint16_t)p0;
+    return (p0 >> 16) + mul16((uint16_t)r, d) + (mul16((uint16_t)(r >> 16), d) << 16);
 }
 
-static void compute_pulses(struct exec *ex, const struct settings *s)
+static EXEC_NOINLINE void sync_uptime(struct exec *ex);
+
+static EXEC_NOINLINE struct move *cur_mv(struct exec *ex) { return &ex->mv[ex->cur]; }
+
+/* ---- preparing a move (outside the tick: divisions, 64-bit seg_setup) ---- */
+
+static EXEC_NOINLINE int16_t clamp16(int32_t v)
+{
+    return (int16_t)(v > INT32_C(32767) ? INT32_C(32767) : v < -INT32_C(32767) ? -INT32_C(32767) : v);
+}
+
+/* A pulse in Q3 clamped to 500 ... 2500 us (the last guard: checked plans
+ * never reach it; the tick's pulses lie between a move's end pulses). */
+static EXEC_NOINLINE int32_t clamp_q3(int32_t p3)
+{
+    if (p3 < INT32_C(8) * (int32_t)KIN_PULSE_MIN)
+        p3 = INT32_C(8) * (int32_t)KIN_PULSE_MIN;
+    if (p3 > INT32_C(8) * (int32_t)KIN_PULSE_MAX)
+        p3 = INT32_C(8) * (int32_t)KIN_PULSE_MAX;
+    return p3;
+}
+
+/* Q3 to the Q19 of ex->base, plus 1/2 for the rounding */
+static EXEC_NOINLINE uint32_t q19(int32_t p3) { return ((uint32_t)p3 << 16) + (UINT32_C(1) << 18); }
+
+/* Each servo's pulse along the move, from the calibration. */
+static EXEC_NOINLINE void prepare_pulses(struct move *m, const struct settings *s)
+{
+    const struct seg *g = &m->seg;
+    /* 2 psi = pi + 2 beta +- phi: + for the left palm, - for the right one */
+    int32_t a = KIN_PI + 2 * g->beta0, b = a + 2 * g->dbeta;
+    int32_t phi0 = g->phi0, phi1 = g->phi0 + g->dphi;
+    uint8_t ch;
+    for (ch = 0; ch < 2u; ch++) {
+        const struct servo_cal *c = &s->cal[ch];
+        int32_t p0 = clamp_q3(kin_pulse_line(c, a + phi0, 3)), p1 = clamp_q3(kin_pulse_line(c, b + phi1, 3));
+        int16_t d3 = clamp16(p1 - p0);
+        /* u_a d3 rounded (u_a <= 1/2; >> of a negative value: arithmetic in gcc and clang) */
+        int16_t acc = (int16_t)((smul16(d3, (uint16_t)g->u_a) + INT32_C(32768)) >> 16);
+        m->p0[ch] = q19(p0);
+        m->p1[ch] = q19(p1);
+        m->acc[ch] = acc;
+        m->cru[ch] = clamp16((int32_t)d3 - 2 * (int32_t)acc);
+        m->pend[ch] = kin_pulse(c, b + phi1);
+        phi0 = -phi0;
+        phi1 = -phi1;
+    }
+}
+
+static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
+                         uint16_t omega, uint16_t accel, uint32_t hold_us, const struct settings *s)
+{
+    if (seg_setup(&m->seg, phi0, beta0, phi1, beta1, omega, accel) != 0u) {
+        /* cannot happen for checked plans; jog speeds are >= 1e-3 rad/s
+         * and jogs shorter than pi: jump rather than hang */
+        seg_setup(&m->seg, phi1, beta1, phi1, beta1, omega, accel);
+    }
+    m->hold_us = hold_us;
+    m->r_a = seg_recip(m->seg.t_a, &m->rf_a);
+    m->r_c = seg_recip(m->seg.t_c, &m->rf_c);
+    prepare_pulses(m, s);
+}
+
+/* ---- the tick's phase machine ---- */
+
+static EXEC_NOINLINE uint32_t phase_us(const struct move *m, uint8_t ph)
+{
+    switch (ph) {
+    case EXEC_PH_ACC:
+    case EXEC_PH_DEC:
+        return m->seg.t_a;
+    case EXEC_PH_CRUISE:
+        return m->seg.t_c;
+    default:
+        return m->hold_us;
+    }
+}
+
+/* q's change per real-time tick, rounded to 2^-32 of the phase: over n
+ * ticks q is off by n / 2^33 of the phase at most (meaningless, never
+ * used, when the phase is shorter than a tick) */
+static void set_qstep(struct exec *ex)
+{
+    uint16_t f;
+    uint32_t d = mul48x16(ex->r, ex->rf, ex->tick_us, &f);
+    ex->qstep = d + (f >> 15);
+}
+
+/* The pulse line of the current phase: pulse = base + coef * x, with
+ * coef >= 0 (a falling pulse goes with 1 - x = ~x, and its base is the
+ * other end), so the tick multiplies unsigned. */
+static EXEC_NOINLINE void set_coefs(struct exec *ex)
+{
+    const struct move *m = cur_mv(ex);
+    uint8_t ch;
+    ex->flip = 0;
+    for (ch = 0; ch < 2u; ch++) {
+        uint32_t b;
+        int16_t c;
+        switch (ex->phase) {
+        case EXEC_PH_ACC:
+            b = m->p0[ch];
+            c = m->acc[ch];
+            break;
+        case EXEC_PH_CRUISE:
+            b = m->p0[ch] + ((uint32_t)(int32_t)m->acc[ch] << 16);
+            c = m->cru[ch];
+            break;
+        default:
+            b = m->p1[ch];
+            c = (int16_t)-m->acc[ch];
+            break;
+        }
+        if (c < 0) {
+            /* b - |c| x = (b - 65535 |c|) + |c| (65535 - x) */
+            c = (int16_t)-c;
+            b -= ((uint32_t)(uint16_t)c << 16) - (uint16_t)c;
+            ex->flip = (uint8_t)(ex->flip | (1u << ch));
+        }
+        ex->base[ch] = b;
+        ex->coef[ch] = (uint16_t)c;
+    }
+}
+
+/* Both pulses from q: three 16 x 16 products, no clamp (the pulses lie
+ * between the move's end pulses, which prepare_pulses clamped). Compiled
+ * with -O2 where GCC allows: -Os would shift by 3 in a loop. */
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("O2")))
+#endif
+static EXEC_NOINLINE void phase_pulses(struct exec *ex)
+{
+    uint16_t x = (uint16_t)(ex->q >> 16);
+    uint8_t flip = ex->flip;
+    if (ex->neg)
+        x = (uint16_t)~x; /* 1 - q: the ramp left */
+    if (ex->sq)
+        x = (uint16_t)(((uint32_t)x * x) >> 16);
+    ex->pulse[0] = (uint16_t)((ex->base[0] + (uint32_t)ex->coef[0] * ((flip & 1u) ? (uint16_t)~x : x)) >> 16) >> 3;
+    ex->pulse[1] = (uint16_t)((ex->base[1] + (uint32_t)ex->coef[1] * ((flip & 2u) ? (uint16_t)~x : x)) >> 16) >> 3;
+}
+
+/* Start phase ph of the current move `over` us after its start (over < its length). */
+static EXEC_NOINLINE void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
+{
+    const struct move *m = cur_mv(ex);
+    ex->phase = ph;
+    ex->left = phase_us(m, ph) - over;
+    if (ph == EXEC_PH_DWELL) {
+        ex->pulse[0] = m->pend[0];
+        ex->pulse[1] = m->pend[1];
+        return;
+    }
+    ex->sq = ph != EXEC_PH_CRUISE;
+    ex->neg = ph == EXEC_PH_DEC;
+    ex->r = ph == EXEC_PH_CRUISE ? m->r_c : m->r_a;
+    ex->rf = ph == EXEC_PH_CRUISE ? m->rf_c : m->rf_a;
+    ex->q = mul48x16(ex->r, ex->rf, (uint16_t)over, &ex->qf); /* over < dt <= tick_us < 2^16 */
+    set_qstep(ex);
+    set_coefs(ex);
+    phase_pulses(ex);
+}
+
+/* Make move `m` (already prepared) the current one, starting `over` us
+ * after its start: its phases from the first that `over` does not pass.
+ * Returns the time past its end (0 ... over) when over reaches beyond it,
+ * with ex->phase = EXEC_PH_END; else 0. */
+static EXEC_NOINLINE uint32_t run_phases(struct exec *ex, uint8_t ph, uint32_t over)
+{
+    const struct move *m = cur_mv(ex);
+    for (; ph < EXEC_PH_END; ph++) {
+        uint32_t len = phase_us(m, ph);
+        if (over < len) {
+            enter_phase(ex, ph, over);
+            return 0;
+        }
+        over -= len;
+    }
+    ex->phase = EXEC_PH_END;
+    return over;
+}
+
+/* ---- commands ---- */
+
+static EXEC_NOINLINE void compute_pulses(struct exec *ex, const struct settings *s)
 {
     if (ex->raw)
         return;
-    ex->pulse[HAL_PWM_LEFT] = pulse_of(ex, s, HAL_PWM_LEFT, kin_psi2_left(ex->phi, ex->beta));
-    ex->pulse[HAL_PWM_RIGHT] = pulse_of(ex, s, HAL_PWM_RIGHT, kin_psi2_right(ex->phi, ex->beta));
+    ex->pulse[HAL_PWM_LEFT] = kin_pulse(&s->cal[HAL_PWM_LEFT], kin_psi2_left(ex->phi, ex->beta));
+    ex->pulse[HAL_PWM_RIGHT] = kin_pulse(&s->cal[HAL_PWM_RIGHT], kin_psi2_right(ex->phi, ex->beta));
+}
+
+static EXEC_NOINLINE void set_scaled(struct exec *ex)
+{
+    ex->scaled = ex->rate != EXEC_RATE_ONE || ex->rate_goal != EXEC_RATE_ONE;
+}
+
+static EXEC_NOINLINE void set_goal(struct exec *ex)
+{
+    ex->rate_goal = ex->held ? 0u : (uint16_t)(((uint32_t)ex->override_pct * EXEC_RATE_ONE + 50u) / 100u);
+    set_scaled(ex);
+}
+
+/* the rate jumps to its goal (when nothing moves) */
+static EXEC_NOINLINE void rate_at_goal(struct exec *ex)
+{
+    ex->rate = ex->rate_goal;
+    set_scaled(ex);
 }
 
 void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz)
 {
     uint16_t step;
+    sync_uptime(ex); /* the ticks so far at the old period */
     ex->tick_us = (uint16_t)(UINT32_C(1000000) / tick_hz);
     ex->tick_ms_part = (uint16_t)(ex->tick_us / 1000u);
     ex->tick_us_part = (uint16_t)(ex->tick_us % 1000u);
     step = (uint16_t)((uint32_t)EXEC_RATE_ONE * ex->tick_us / EXEC_RAMP_US);
     ex->ramp_step = step == 0u ? 1u : step;
+    if (ex->state != EX_IDLE && ex->phase < EXEC_PH_DWELL)
+        set_qstep(ex);
 }
 
 void exec_init(struct exec *ex, uint16_t tick_hz)
@@ -36,7 +251,9 @@ void exec_init(struct exec *ex, uint16_t tick_hz)
     for (i = 0; i < sizeof *ex; i++)
         p[i] = 0;
     ex->override_pct = 100;
-    ex->rate = EXEC_RATE_ONE;
+    ex->out[0] = ex->out[1] = 0xFFFFu;
+    set_goal(ex);
+    rate_at_goal(ex);
     exec_set_tick_hz(ex, tick_hz);
 }
 
@@ -50,38 +267,33 @@ void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings
     compute_pulses(ex, s);
 }
 
-static uint16_t rate_target(const struct exec *ex)
+/* A new current move from the pose, at its start. */
+static EXEC_NOINLINE void start_move(struct exec *ex, int32_t phi1, int32_t beta1, uint16_t omega, uint16_t accel,
+                       uint32_t hold_us, const struct settings *s)
 {
-    return ex->held ? 0u : (uint16_t)(ex->override_pct * 100u);
-}
-
-static void start_segment(struct exec *ex, int32_t phi1, int32_t beta1, uint16_t omega, uint16_t accel,
-                          uint32_t hold_us)
-{
-    if (seg_setup(&ex->seg, ex->phi, ex->beta, phi1, beta1, omega, accel) != 0u) {
-        /* cannot happen for checked plans; jog speeds are >= 1e-3 rad/s
-         * and jogs shorter than pi: jump rather than hang */
-        seg_setup(&ex->seg, phi1, beta1, phi1, beta1, omega, accel);
-    }
-    ex->seg_hold_us = hold_us;
-    ex->t = 0;
+    exec_sync_pose(ex);
+    ex->next_ok = 0;
+    prepare_move(cur_mv(ex), ex->phi, ex->beta, phi1, beta1, omega, accel, hold_us, s);
+    ex->pose_known = 1;
+    ex->raw = 0;
+    run_phases(ex, EXEC_PH_ACC, 0);
 }
 
 void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
     if (ex->state == EX_IDLE)
-        ex->rate = rate_target(ex);
-    ex->raw = 0;
+        rate_at_goal(ex);
+    start_move(ex, phi, beta, s->jog_omega, s->jog_accel, 0, s);
     ex->state = EX_MOVE;
-    start_segment(ex, phi, beta, s->jog_omega, s->jog_accel, 0);
+    if (ex->phase == EXEC_PH_END) { /* already there: done on the next tick */
+        ex->phase = EXEC_PH_DWELL;
+        ex->left = 0;
+    }
 }
 
-static void start_approach(struct exec *ex, const struct settings *s)
+static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, int32_t beta)
 {
-    ex->state = EX_APPROACH;
-    ex->raw = 0;
-    start_segment(ex, ex->load_phi, ex->load_beta, s->jog_omega, s->jog_accel,
-                  (ex->phi == ex->load_phi && ex->beta == ex->load_beta) ? 0u : EXEC_APPROACH_SETTLE_US);
+    return (phi == ex->load_phi && beta == ex->load_beta) ? 0u : EXEC_APPROACH_SETTLE_US;
 }
 
 void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr *h, uint16_t count,
@@ -94,18 +306,83 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
     ex->load_phi = h->load_phi;
     ex->load_beta = h->load_beta;
     if (ex->state == EX_IDLE)
-        ex->rate = rate_target(ex);
+        rate_at_goal(ex);
     ex->runs_total = count;
     ex->run_no = 1;
     ex->step = 0;
-    start_approach(ex, s);
+    exec_sync_pose(ex);
+    start_move(ex, ex->load_phi, ex->load_beta, s->jog_omega, s->jog_accel, approach_hold(ex, ex->phi, ex->beta), s);
+    ex->state = EX_APPROACH;
+    if (ex->phase == EXEC_PH_END) { /* at the loading pose: the plan starts on the next tick */
+        ex->phase = EXEC_PH_DWELL;
+        ex->left = 0;
+    }
 }
 
-static void load_step(struct exec *ex)
+/* The move that follows the current one, into mv[cur ^ 1]; 0 when none does. */
+static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings *s)
 {
     struct plan_step st;
-    plan_read_step(&ex->plan, ex->step, &st);
-    start_segment(ex, st.phi, st.beta, st.omega, ex->accel, (uint32_t)st.dwell * PLAN_DWELL_US);
+    uint16_t accel = ex->accel;
+    uint32_t hold;
+    int32_t phi, beta;
+    seg_at(&cur_mv(ex)->seg, Q16_ONE, &phi, &beta); /* where the current move ends */
+    if (ex->state == EX_APPROACH || (ex->state == EX_RUN && (uint8_t)(ex->step + 1u) < ex->step_count)) {
+        /* a plan step: the first after the approach */
+        plan_read_step(&ex->plan, ex->state == EX_APPROACH ? 0u : (uint8_t)(ex->step + 1u), &st);
+        hold = (uint32_t)st.dwell * PLAN_DWELL_US;
+    } else if (ex->state == EX_RUN && (ex->runs_total == 0u || ex->run_no < ex->runs_total)) {
+        /* the approach of the next run */
+        st.phi = ex->load_phi;
+        st.beta = ex->load_beta;
+        st.omega = s->jog_omega;
+        accel = s->jog_accel;
+        hold = approach_hold(ex, phi, beta);
+    } else {
+        return 0;
+    }
+    prepare_move(&ex->mv[ex->cur ^ 1u], phi, beta, st.phi, st.beta, st.omega, accel, hold, s);
+    return 1;
+}
+
+void exec_sync(struct exec *ex)
+{
+    sync_uptime(ex);
+    exec_sync_pose(ex);
+}
+
+void exec_poll(struct exec *ex, const struct settings *s)
+{
+    if ((ex->state == EX_RUN || ex->state == EX_APPROACH) && !ex->next_ok)
+        ex->next_ok = prepare_next(ex, s);
+}
+
+void exec_sync_pose(struct exec *ex)
+{
+    const struct seg *g = &cur_mv(ex)->seg;
+    uint32_t u;
+    uint16_t x = (uint16_t)(ex->q >> 16); /* as phase_pulses */
+    if (ex->state == EX_IDLE)
+        return;
+    if (ex->neg)
+        x = (uint16_t)~x;
+    if (ex->sq)
+        x = (uint16_t)(mul16(x, x) >> 16);
+    switch (ex->phase) {
+    case EXEC_PH_ACC:
+        u = (mul16((uint16_t)g->u_a, x) + 32768u) >> 16;
+        break;
+    case EXEC_PH_CRUISE:
+        u = g->u_a + (((Q16_ONE - 2u * g->u_a) * x + 32768u) >> 16);
+        break;
+    case EXEC_PH_DEC:
+        u = Q16_ONE - ((mul16((uint16_t)g->u_a, x) + 32768u) >> 16);
+        break;
+    default:
+        u = Q16_ONE;
+        break;
+    }
+    seg_at(g, u, &ex->phi, &ex->beta);
 }
 
 void exec_raw_pulse(struct exec *ex, uint8_t channel, uint16_t half_us, const struct settings *s)
@@ -127,15 +404,27 @@ void exec_hold(struct exec *ex)
 {
     if (ex->state != EX_IDLE)
         ex->held = 1;
+    set_goal(ex);
 }
 
-void exec_resume(struct exec *ex) { ex->held = 0; }
+void exec_resume(struct exec *ex)
+{
+    ex->held = 0;
+    set_goal(ex);
+}
 
-void exec_stop(struct exec *ex)
+static EXEC_NOINLINE void go_idle(struct exec *ex)
 {
     ex->state = EX_IDLE;
     ex->held = 0;
-    ex->rate = rate_target(ex);
+    set_goal(ex);
+    rate_at_goal(ex);
+}
+
+void exec_stop(struct exec *ex)
+{
+    exec_sync_pose(ex);
+    go_idle(ex);
     ex->rate_rem = 0;
 }
 
@@ -146,14 +435,43 @@ void exec_set_override(struct exec *ex, uint8_t percent)
     if (percent > 100u)
         percent = 100u;
     ex->override_pct = percent;
+    set_goal(ex);
     if (ex->state == EX_IDLE)
-        ex->rate = rate_target(ex);
+        rate_at_goal(ex);
 }
 
-void exec_refresh(struct exec *ex, const struct settings *s) { compute_pulses(ex, s); }
-
-static void note_event(struct exec *ex, uint8_t ev)
+void exec_refresh(struct exec *ex, const struct settings *s)
 {
+    if (ex->state == EX_IDLE) {
+        compute_pulses(ex, s);
+        return;
+    }
+    /* a calibration changed while moving: the moves' pulses again */
+    prepare_pulses(cur_mv(ex), s);
+    ex->next_ok = 0;
+    if (ex->phase < EXEC_PH_DWELL)
+        set_coefs(ex);
+    else
+        enter_phase(ex, EXEC_PH_DWELL, phase_us(cur_mv(ex), EXEC_PH_DWELL) - ex->left);
+}
+
+/* The uptime from the ticks counted since the last call. */
+static EXEC_NOINLINE void sync_uptime(struct exec *ex)
+{
+    while (ex->ticks_seen != ex->ticks) {
+        ex->ticks_seen++;
+        ex->uptime_ms += ex->tick_ms_part;
+        ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us_part);
+        if (ex->uptime_us >= 1000u) {
+            ex->uptime_us = (uint16_t)(ex->uptime_us - 1000u);
+            ex->uptime_ms++;
+        }
+    }
+}
+
+static EXEC_NOINLINE void note_event(struct exec *ex, uint8_t ev)
+{
+    sync_uptime(ex);
     ex->events |= ev;
     ex->ev_run = ex->run_no;
     if (ev == EXEC_EV_RUN_START) {
@@ -165,105 +483,121 @@ static void note_event(struct exec *ex, uint8_t ev)
     }
 }
 
-/* Bring the rate one step closer to its target: EXEC_RATE_ONE per EXEC_RAMP_US. */
-static void ramp_rate(struct exec *ex)
+/* Switch to the move that follows (prepared by exec_poll, or now). */
+static EXEC_NOINLINE void take_next(struct exec *ex, const struct settings *s)
 {
-    uint16_t target = rate_target(ex);
-    uint16_t step = ex->ramp_step;
-    if (ex->rate < target)
-        ex->rate = (uint16_t)(target - ex->rate > step ? ex->rate + step : target);
-    else if (ex->rate > target)
-        ex->rate = (uint16_t)(ex->rate - target > step ? ex->rate - step : target);
+    if (!ex->next_ok)
+        prepare_next(ex, s);
+    ex->cur ^= 1u;
+    ex->next_ok = 0;
 }
 
-/* Advance the running plan across finished steps; returns 0 when the
- * executor left EX_RUN. */
-static uint8_t advance_run(struct exec *ex, const struct settings *s)
+/* The tick passed the end of a phase, `over` us ago: the phases and moves
+ * that follow (rare: a few times per move). */
+static EXEC_NOINLINE void cross(struct exec *ex, const struct settings *s, uint32_t over)
 {
-    while (ex->t >= ex->seg.t_total + ex->seg_hold_us) {
-        ex->t -= ex->seg.t_total + ex->seg_hold_us;
-        ex->phi = ex->seg.phi0 + ex->seg.dphi;
-        ex->beta = ex->seg.beta0 + ex->seg.dbeta;
-        ex->step++;
-        if (ex->step < ex->step_count) {
-            uint32_t carry = ex->t;
-            load_step(ex);
-            ex->t = carry; /* steps follow each other with no gap */
-            continue;
-        }
-        /* the plan's end: its last point, at the end of the last dwell */
-        if (ex->runs_total == 0u || ex->run_no < ex->runs_total) {
-            note_event(ex, EXEC_EV_RUN_DONE);
-            ex->run_no++;
+    over = run_phases(ex, (uint8_t)(ex->phase + 1u), over);
+    while (ex->phase == EXEC_PH_END) {
+        struct move *m = cur_mv(ex);
+        /* the move's end: its last point, at the end of its dwell */
+        seg_at(&m->seg, Q16_ONE, &ex->phi, &ex->beta);
+        ex->pulse[0] = m->pend[0];
+        ex->pulse[1] = m->pend[1];
+        switch (ex->state) {
+        case EX_APPROACH:
+            /* the plan's t = 0, at this tick, at the loading pose */
+            take_next(ex, s);
+            ex->state = EX_RUN;
             ex->step = 0;
-            start_approach(ex, s);
-        } else {
-            ex->state = EX_IDLE;
-            ex->held = 0;
-            note_event(ex, EXEC_EV_RUN_DONE);
+            note_event(ex, EXEC_EV_RUN_START);
+            over = run_phases(ex, EXEC_PH_ACC, 0);
+            break;
+        case EX_RUN:
+            if ((uint8_t)(ex->step + 1u) < ex->step_count) {
+                take_next(ex, s);
+                ex->step++;
+                over = run_phases(ex, EXEC_PH_ACC, over); /* steps follow each other with no gap */
+                break;
+            }
+            /* the plan's end */
+            if (ex->runs_total == 0u || ex->run_no < ex->runs_total) {
+                take_next(ex, s);
+                note_event(ex, EXEC_EV_RUN_DONE);
+                ex->run_no++;
+                ex->step = 0;
+                ex->state = EX_APPROACH;
+                run_phases(ex, EXEC_PH_ACC, 0);
+                if (ex->phase == EXEC_PH_END) { /* no approach: the plan starts on the next tick */
+                    ex->phase = EXEC_PH_DWELL;
+                    ex->left = 0;
+                }
+            } else {
+                ex->step++;
+                go_idle(ex);
+                note_event(ex, EXEC_EV_RUN_DONE);
+            }
+            return;
+        default: /* EX_MOVE */
+            go_idle(ex);
+            note_event(ex, EXEC_EV_MOVE_DONE);
+            return;
         }
-        return 0;
     }
-    return 1;
+}
+
+
+/* A tick at a rate other than real time: bring the rate one step closer
+ * to its goal, advance by the tick period times the rate. */
+static EXEC_NOINLINE void tick_scaled(struct exec *ex, const struct settings *s)
+{
+    uint16_t rate = ex->rate, goal = ex->rate_goal, step = ex->ramp_step;
+    uint16_t dt = ex->tick_us;
+    if (rate < goal)
+        rate = (uint16_t)(goal - rate > step ? rate + step : goal);
+    else if (rate > goal)
+        rate = (uint16_t)(rate - goal > step ? rate - step : goal);
+    ex->rate = rate;
+    set_scaled(ex);
+    if (ex->rate != EXEC_RATE_ONE) { /* at EXEC_RATE_ONE the remainder stays */
+        uint32_t t = mul16(ex->tick_us, ex->rate) + ex->rate_rem;
+        ex->rate_rem = (uint16_t)(t & (EXEC_RATE_ONE - 1u));
+        dt = (uint16_t)(t >> 14);
+    }
+    if (dt < ex->left) {
+        ex->left -= dt;
+        if (ex->phase < EXEC_PH_DWELL) {
+            uint16_t df;
+            uint32_t d = mul48x16(ex->r, ex->rf, dt, &df);
+            uint16_t f = (uint16_t)(ex->qf + df);
+            ex->q += d + (f < df);
+            ex->qf = f;
+            phase_pulses(ex);
+        }
+    } else {
+        cross(ex, s, dt - ex->left);
+    }
 }
 
 void exec_tick(struct exec *ex, const struct settings *s)
 {
-    uint32_t dt;
-    ex->uptime_ms += ex->tick_ms_part;
-    ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us_part);
-    if (ex->uptime_us >= 1000u) {
-        ex->uptime_us = (uint16_t)(ex->uptime_us - 1000u);
-        ex->uptime_ms++;
-    }
+    ex->ticks++; /* the uptime follows in exec_poll */
     if (ex->state != EX_IDLE) {
-        ramp_rate(ex);
-        if (ex->rate == EXEC_RATE_ONE) {
-            /* real time: dt = tick_us exactly, the remainder stays */
-            dt = ex->tick_us;
-        } else if (ex->rate == 0u) {
-            dt = 0; /* held: rate_rem < EXEC_RATE_ONE stays */
+        if (ex->scaled) {
+            tick_scaled(ex, s);
+        } else if (ex->tick_us < ex->left) {
+            /* inside the phase at real time: the common case */
+            ex->left -= ex->tick_us;
+            if (ex->phase < EXEC_PH_DWELL) {
+                ex->q += ex->qstep;
+                phase_pulses(ex);
+            }
         } else {
-            dt = (uint32_t)ex->tick_us * ex->rate + ex->rate_rem;
-            ex->rate_rem = (uint16_t)(dt % EXEC_RATE_ONE);
-            dt /= EXEC_RATE_ONE;
+            cross(ex, s, ex->tick_us - ex->left); /* sets the pulses */
         }
-        ex->t += dt;
-        switch (ex->state) {
-        case EX_MOVE:
-            if (ex->t >= ex->seg.t_total) {
-                ex->state = EX_IDLE;
-                ex->held = 0;
-                note_event(ex, EXEC_EV_MOVE_DONE);
-            }
-            seg_point(&ex->seg, ex->t, &ex->phi, &ex->beta);
-            break;
-        case EX_APPROACH:
-            if (ex->t >= ex->seg.t_total + ex->seg_hold_us) {
-                /* the plan's t = 0, at this tick, at the loading pose */
-                ex->phi = ex->load_phi;
-                ex->beta = ex->load_beta;
-                ex->state = EX_RUN;
-                ex->step = 0;
-                load_step(ex);
-                note_event(ex, EXEC_EV_RUN_START);
-            } else {
-                seg_point(&ex->seg, ex->t, &ex->phi, &ex->beta);
-            }
-            break;
-        case EX_RUN:
-            if (advance_run(ex, s))
-                seg_point(&ex->seg, ex->t, &ex->phi, &ex->beta);
-            break;
-        default:
-            ex->state = EX_IDLE;
-            break;
-        }
-        if (ex->state == EX_IDLE)
-            ex->rate = rate_target(ex);
-        ex->pose_known = 1;
-        compute_pulses(ex, s);
     }
-    hal_pwm_write(HAL_PWM_LEFT, ex->pulse[HAL_PWM_LEFT]);
-    hal_pwm_write(HAL_PWM_RIGHT, ex->pulse[HAL_PWM_RIGHT]);
+    /* the HAL keeps a pulse: write what changed */
+    if (ex->pulse[HAL_PWM_LEFT] != ex->out[HAL_PWM_LEFT])
+        hal_pwm_write(HAL_PWM_LEFT, ex->out[HAL_PWM_LEFT] = ex->pulse[HAL_PWM_LEFT]);
+    if (ex->pulse[HAL_PWM_RIGHT] != ex->out[HAL_PWM_RIGHT])
+        hal_pwm_write(HAL_PWM_RIGHT, ex->out[HAL_PWM_RIGHT] = ex->pulse[HAL_PWM_RIGHT]);
 }

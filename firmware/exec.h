@@ -5,7 +5,7 @@
  * calibration and writes them to the HAL.
  *
  * Time: each tick advances the motion clock by the tick period times a
- * rate (10000 = real time). `speed <percent>` sets the rate (<= 100 %, so
+ * rate (EXEC_RATE_ONE = 16384 = real time). `speed <percent>` sets the rate (<= 100 %, so
  * it only slows down), hold ramps it to 0 and resume back, in
  * EXEC_RAMP_US: the path stays exactly the plan's, only slower, and a hold
  * decelerates instead of jerking to a stop. */
@@ -18,7 +18,7 @@
 #include "plan.h"
 #include "settings.h"
 
-#define EXEC_RATE_ONE 10000u          /* motion clock rate: 1/100 of a percent */
+#define EXEC_RATE_ONE 16384u          /* motion clock rate: real time (a power of two: no division) */
 #define EXEC_RAMP_US UINT32_C(250000)         /* hold/resume/override ramp, from 100 % to 0 */
 #define EXEC_APPROACH_SETTLE_US UINT32_C(200000) /* settling after the approach, before a plan's t = 0 */
 
@@ -34,28 +34,70 @@ enum exec_state {
 #define EXEC_EV_RUN_DONE 0x02u
 #define EXEC_EV_MOVE_DONE 0x04u
 
+/* One move (a plan step, a jog, the approach) prepared for the tick
+ * (exec_tick does no division and no 64-bit arithmetic): the segment, the
+ * reciprocals of its phases, and each servo's pulse at both ends and over
+ * the ramp and the cruise, so a tick is a few additions and three 16 x 16
+ * multiplications (docs/firmware.md, "Fixed point"). */
+struct move {
+    struct seg seg;       /* the segment (seg_setup) */
+    uint32_t hold_us;     /* dwell after it */
+    uint32_t r_a, r_c;    /* reciprocals of t_a and t_c, R = floor((2^48 - 1) / t): R / 2^16 ... */
+    uint16_t rf_a, rf_c;  /* ... and R mod 2^16; 0 for an empty phase */
+    uint32_t p0[2], p1[2]; /* pulse at the start / end, 0.5 us in Q19, plus 1/2 for the rounding */
+    int16_t acc[2];       /* pulse change over the ramp (u_a of the whole), 0.5 us in Q3 */
+    int16_t cru[2];       /* ... over the cruise */
+    uint16_t pend[2];     /* pulse at the end (kin_pulse, exact) */
+};
+
+/* move phases */
+#define EXEC_PH_ACC 0u
+#define EXEC_PH_CRUISE 1u
+#define EXEC_PH_DEC 2u
+#define EXEC_PH_DWELL 3u
+#define EXEC_PH_END 4u
+
 struct exec {
+    /* what the tick reads and writes first: within 64 bytes of the start,
+     * where the AVR reaches a field with one displacement load */
     uint8_t state;
+    uint8_t phase;        /* EXEC_PH_* of the current move */
+    uint8_t sq;           /* the phase's pulse goes with x^2 (ramps), not x (cruise) */
+    uint8_t neg;          /* x = 1 - q (deceleration: the ramp left) */
+    uint8_t scaled;       /* rate or rate_goal is not EXEC_RATE_ONE */
+    uint16_t tick_us;     /* tick period */
+    uint16_t ticks;       /* ticks so far (mod 2^16), for the uptime */
+    uint32_t left;        /* time left in the phase, us */
+    uint32_t q;           /* position in the phase, Q48 (q + qf / 2^16) / 2^32: R * time since its start */
+    uint32_t qstep;       /* q's change per tick at real time, R * tick_us / 2^16 rounded */
+    uint32_t base[2];     /* pulse at x = 0 (at x = 1 when flipped), Q19 + 1/2 */
+    uint16_t coef[2];     /* |pulse change| from x = 0 to x = 1, Q3 */
+    uint8_t flip;         /* bit ch: servo ch's pulse falls with x (it goes with 1 - x) */
+    uint16_t pulse[2];    /* outputs, 0.5 us */
+    uint16_t out[2];      /* what the HAL was last given (0xFFFF: nothing yet) */
+    /* the rest */
+    uint16_t qf;
+    uint16_t rate;        /* motion clock rate, EXEC_RATE_ONE = real time */
+    uint16_t rate_goal;   /* where the rate ramps to: 0 when held, else the override */
+    uint16_t ticks_seen;  /* ticks counted into the uptime */
+    uint32_t uptime_ms;   /* time since boot, from the ticks (brought up to date by exec_poll) */
+    uint16_t uptime_us;   /* sub-millisecond part */
+    uint16_t tick_ms_part; /* tick_us / 1000 and tick_us % 1000, for the uptime */
+    uint16_t tick_us_part;
     uint8_t held;         /* hold requested (rate going or gone to 0) */
     uint8_t pose_known;   /* phi/beta describe where the palms are */
     uint8_t raw;          /* outputs come from `pulse`, not from phi/beta */
     uint8_t override_pct; /* speed override, 1 ... 100 */
     uint8_t step;         /* current plan step */
     uint8_t events;       /* EXEC_EV_* not yet reported */
-    int32_t phi, beta;    /* commanded pose, 1e-4 rad */
-    uint16_t pulse[2];    /* outputs, 0.5 us */
-    struct seg seg;       /* current segment */
-    uint32_t seg_hold_us; /* dwell after the current segment */
-    uint32_t t;           /* motion clock since the segment started, us */
-    uint16_t rate;        /* motion clock rate, EXEC_RATE_ONE = real time */
+    uint8_t cur;          /* index of the current move in mv */
+    uint8_t next_ok;      /* mv[cur ^ 1] holds the move that follows */
+    int32_t phi, beta;    /* commanded pose, 1e-4 rad; while moving brought up to date by
+                             exec_sync_pose (fw_poll calls it), not by the tick */
+    uint32_t r;           /* the phase's reciprocal R (r_a, rf_a or r_c, rf_c) */
+    uint16_t rf;
     uint16_t rate_rem;    /* remainder of the rate scaling */
-    uint16_t tick_us;     /* tick period */
-    uint16_t tick_ms_part; /* tick_us / 1000 and tick_us % 1000, for the uptime */
-    uint16_t tick_us_part;
     uint16_t ramp_step;   /* rate change per tick while ramping */
-    struct kin_lin lin[2]; /* each servo's calibration prepared for the tick */
-    uint32_t uptime_ms;   /* time since boot, from the ticks */
-    uint16_t uptime_us;   /* sub-millisecond part */
     /* the running plan */
     struct plan_src plan;
     uint8_t step_count;
@@ -70,6 +112,7 @@ struct exec {
     uint32_t ev_done_ms;  /* time of the last run end */
     uint16_t ev_done_us;
     uint16_t ev_run;      /* run number of the last run start / end */
+    struct move mv[2];    /* the current move and the next one (exec_poll prepares it) */
 };
 
 void exec_init(struct exec *ex, uint16_t tick_hz);
@@ -92,6 +135,16 @@ void exec_set_override(struct exec *ex, uint8_t percent);
 void exec_refresh(struct exec *ex, const struct settings *s);
 /* One tick: advance the motion, write both pulses to the HAL. */
 void exec_tick(struct exec *ex, const struct settings *s);
+/* Outside the tick (fw_poll, as often as it likes): prepare the move that
+ * follows the current one, so the tick only switches to it (the 64-bit
+ * seg_setup, the reciprocals, the pulse lines). Without it the tick
+ * prepares the next move itself when it gets there (slower, same motion). */
+void exec_poll(struct exec *ex, const struct settings *s);
+/* The uptime and phi/beta from the ticks so far (the tick only counts and
+ * computes the pulses); fw_poll calls it first. */
+void exec_sync(struct exec *ex);
+/* phi/beta alone: the point of the last tick. */
+void exec_sync_pose(struct exec *ex);
 static inline uint8_t exec_busy(const struct exec *ex) { return ex->state != EX_IDLE; }
 
 #endif

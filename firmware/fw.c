@@ -112,6 +112,18 @@ static void console_byte(struct fw *fw, uint8_t c)
     con->line[con->len++] = (char)c;
 }
 
+/* ms.uuu */
+static void out_time(struct out *o, uint32_t ms, uint16_t us)
+{
+    uint8_t i;
+    out_u32(o, ms);
+    out_char(o, '.');
+    for (i = 0; i < 3u; i++) {
+        out_char(o, (char)('0' + us / 100u));
+        us = (uint16_t)((us % 100u) * 10u);
+    }
+}
+
 static void report_events(struct fw *fw)
 {
     struct exec *ex = &fw->ex;
@@ -133,19 +145,10 @@ static void report_events(struct fw *fw)
         out_rom(o, FW_STR(" run:"));
         out_u32(o, which == EXEC_EV_RUN_DONE && (ev & EXEC_EV_RUN_START) ? (uint32_t)ex->ev_run - 1u : ex->ev_run);
         out_rom(o, FW_STR(" t_ms:"));
-        if (which == EXEC_EV_RUN_DONE) {
-            out_u32(o, ex->ev_done_ms);
-            out_char(o, '.');
-            out_char(o, (char)('0' + ex->ev_done_us / 100u));
-            out_char(o, (char)('0' + (ex->ev_done_us / 10u) % 10u));
-            out_char(o, (char)('0' + ex->ev_done_us % 10u));
-        } else {
-            out_u32(o, ex->ev_start_ms);
-            out_char(o, '.');
-            out_char(o, (char)('0' + ex->ev_start_us / 100u));
-            out_char(o, (char)('0' + (ex->ev_start_us / 10u) % 10u));
-            out_char(o, (char)('0' + ex->ev_start_us % 10u));
-        }
+        if (which == EXEC_EV_RUN_DONE)
+            out_time(o, ex->ev_done_ms, ex->ev_done_us);
+        else
+            out_time(o, ex->ev_start_ms, ex->ev_start_us);
         out_char(o, ']');
         out_nl(o);
     }
@@ -155,6 +158,7 @@ void fw_poll(struct fw *fw)
 {
     struct rx_ring *r = &fw->rx;
     hal_watchdog_kick();
+    exec_sync(&fw->ex); /* the uptime and the pose from the ticks, for what follows */
     if (r->rt_stop) {
         r->rt_stop = 0;
         r->rt_hold = 0;
@@ -201,6 +205,7 @@ void fw_poll(struct fw *fw)
         if (!r->binary)
             fw->con.line_err = E_RX_OVERFLOW;
     }
+    exec_poll(&fw->ex, &fw->set); /* the next move, off the tick (after the replies) */
 }
 
 void fw_tick(struct fw *fw) { exec_tick(&fw->ex, &fw->set); }

@@ -31,25 +31,11 @@ static inline int32_t kin_psi2_right(int32_t phi, int32_t beta) { return KIN_PI 
 /* Pulse (0.5 us) for twice a palm angle, rounded to nearest, clamped to
  * 500 ... 2500 us as a last guard (validation keeps plans inside). */
 uint16_t kin_pulse(const struct servo_cal *c, int32_t psi2);
-/* kin_pulse with the calibration's constants prepared once (kin_lin_init),
- * so a tick divides by nothing: a reciprocal estimate of the quotient and
- * an exact correction, the result identical to kin_pulse's. Calibrations
- * outside the fast path's ranges (rcp = 0) fall back to kin_pulse. */
-struct kin_lin {
-    struct servo_cal key; /* the calibration this was prepared for (a0, a1, p0, p1) */
-    int32_t x0;           /* 2 a0 */
-    uint16_t dp;          /* |p1 - p0| < 4096 */
-    uint16_t d;           /* |2 (a1 - a0)|, 4096 ... 65535 */
-    uint16_t rcp;         /* floor((2^28 - 1) / d); 0: use kin_pulse */
-    uint8_t neg;          /* sign of (p1 - p0) / (a1 - a0) */
-};
-void kin_lin_init(struct kin_lin *l, const struct servo_cal *c);
-/* Is l prepared for c's calibration points? */
-static inline uint8_t kin_lin_fresh(const struct kin_lin *l, const struct servo_cal *c)
-{
-    return l->key.a0 == c->a0 && l->key.a1 == c->a1 && l->key.p0 == c->p0 && l->key.p1 == c->p1;
-}
-uint16_t kin_pulse_lin(const struct kin_lin *l, const struct servo_cal *c, int32_t psi2);
+/* The calibration line itself, not clamped, in 0.5 us / 2^q (q <= 3),
+ * rounded to nearest: p0 + (psi - a0) (p1 - p0) / (a1 - a0) with
+ * psi = psi2 / 2. For |psi2 - 2 a0| (p1 - p0) < 2^28: palm angles within
+ * 0 ... pi, or pulses within 500 ... 2500 us, whatever the calibration. */
+int32_t kin_pulse_line(const struct servo_cal *c, int32_t psi2, uint8_t q);
 /* Palm angle (1e-4 rad) that a pulse drives the servo to (inverse map). */
 int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse);
 

@@ -29,6 +29,13 @@ uint32_t isqrt64(uint64_t x)
     return (uint32_t)r;
 }
 
+uint32_t seg_recip(uint32_t t, uint16_t *lo)
+{
+    uint64_t r = t == 0u ? 0u : UINT64_C(0xFFFFFFFFFFFF) / t;
+    *lo = (uint16_t)r;
+    return (uint32_t)(r >> 16);
+}
+
 uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
                   uint16_t omega, uint16_t accel)
 {
@@ -122,7 +129,11 @@ static int32_t scale_q16(int32_t d, uint32_t u)
 
 void seg_point(const struct seg *g, uint32_t t, int32_t *phi, int32_t *beta)
 {
-    uint32_t u = seg_fraction(g, t);
+    seg_at(g, seg_fraction(g, t), phi, beta);
+}
+
+void seg_at(const struct seg *g, uint32_t u, int32_t *phi, int32_t *beta)
+{
     if (u >= Q16_ONE) {
         *phi = g->phi0 + g->dphi;
         *beta = g->beta0 + g->dbeta;

@@ -53,6 +53,7 @@ static void try_plan(const uint8_t *data, size_t size)
     /* 20 minutes of ticks at most */
     for (k = 0; k < 60000 && ex.state != EX_IDLE; k++) {
         exec_tick(&ex, &s);
+        exec_sync_pose(&ex);
         /* the interpolated point is rounded to 1e-4 rad in phi and beta
          * separately: allow that rounding (3 units of 2|beta| + phi, 2 of
          * a palm angle) on top of the format's own tolerance */

@@ -206,6 +206,7 @@ static void test_palm_speed_never_exceeds_the_step_limit(void)
     while (ex.state != EX_IDLE) {
         double v;
         exec_tick(&ex, &s);
+        exec_sync_pose(&ex); /* the tick computes only the pulses; fw_poll does this */
         lq = kin_psi2_left(ex.phi, ex.beta);
         rq = kin_psi2_right(ex.phi, ex.beta);
         v = fmax(fabs((double)(lq - lp)), fabs((double)(rq - rp2))) * 0.5e-4 * 500; /* rad/s */
