@@ -56,15 +56,16 @@ static EXEC_NOINLINE void prepare_pulses(struct move *m, const struct settings *
     uint8_t ch;
     for (ch = 0; ch < 2u; ch++) {
         const struct servo_cal *c = &s->cal[ch];
+        struct move_servo *v = &m->sv[ch];
         int32_t p0 = clamp_q3(kin_pulse_line(c, a + phi0, 3)), p1 = clamp_q3(kin_pulse_line(c, b + phi1, 3));
         int16_t d3 = clamp16(p1 - p0);
         /* u_a d3 rounded (u_a <= 1/2; >> of a negative value: arithmetic in gcc and clang) */
         int16_t acc = (int16_t)((smul16(d3, (uint16_t)g->u_a) + INT32_C(32768)) >> 16);
-        m->p0[ch] = q19(p0);
-        m->p1[ch] = q19(p1);
-        m->acc[ch] = acc;
-        m->cru[ch] = clamp16((int32_t)d3 - 2 * (int32_t)acc);
-        m->pend[ch] = kin_pulse(c, b + phi1);
+        v->p0 = q19(p0);
+        v->p1 = q19(p1);
+        v->acc = acc;
+        v->cru = clamp16((int32_t)d3 - 2 * (int32_t)acc);
+        v->pend = kin_pulse(c, b + phi1);
         phi0 = -phi0;
         phi1 = -phi1;
     }
@@ -122,16 +123,16 @@ static EXEC_NOINLINE void set_coefs(struct exec *ex)
         int16_t c;
         switch (ex->phase) {
         case EXEC_PH_ACC:
-            b = m->p0[ch];
-            c = m->acc[ch];
+            b = m->sv[ch].p0;
+            c = m->sv[ch].acc;
             break;
         case EXEC_PH_CRUISE:
-            b = m->p0[ch] + ((uint32_t)(int32_t)m->acc[ch] << 16);
-            c = m->cru[ch];
+            b = m->sv[ch].p0 + ((uint32_t)(int32_t)m->sv[ch].acc << 16);
+            c = m->sv[ch].cru;
             break;
         default:
-            b = m->p1[ch];
-            c = (int16_t)-m->acc[ch];
+            b = m->sv[ch].p1;
+            c = (int16_t)-m->sv[ch].acc;
             break;
         }
         if (c < 0) {
@@ -145,24 +146,6 @@ static EXEC_NOINLINE void set_coefs(struct exec *ex)
     }
 }
 
-/* Both pulses from q: three 16 x 16 products, no clamp (the pulses lie
- * between the move's end pulses, which prepare_pulses clamped). Compiled
- * with -O2 where GCC allows: -Os would shift by 3 in a loop. */
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("O2")))
-#endif
-static EXEC_NOINLINE void phase_pulses(struct exec *ex)
-{
-    uint16_t x = (uint16_t)(ex->q >> 16);
-    uint8_t flip = ex->flip;
-    if (ex->neg)
-        x = (uint16_t)~x; /* 1 - q: the ramp left */
-    if (ex->sq)
-        x = (uint16_t)(((uint32_t)x * x) >> 16);
-    ex->pulse[0] = (uint16_t)((ex->base[0] + (uint32_t)ex->coef[0] * ((flip & 1u) ? (uint16_t)~x : x)) >> 16) >> 3;
-    ex->pulse[1] = (uint16_t)((ex->base[1] + (uint32_t)ex->coef[1] * ((flip & 2u) ? (uint16_t)~x : x)) >> 16) >> 3;
-}
-
 /* Start phase ph of the current move `over` us after its start (over < its length). */
 static EXEC_NOINLINE void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
 {
@@ -170,8 +153,8 @@ static EXEC_NOINLINE void enter_phase(struct exec *ex, uint8_t ph, uint32_t over
     ex->phase = ph;
     ex->left = phase_us(m, ph) - over;
     if (ph == EXEC_PH_DWELL) {
-        ex->pulse[0] = m->pend[0];
-        ex->pulse[1] = m->pend[1];
+        ex->pulse[0] = m->sv[0].pend;
+        ex->pulse[1] = m->sv[1].pend;
         return;
     }
     ex->sq = ph != EXEC_PH_CRUISE;
@@ -180,8 +163,7 @@ static EXEC_NOINLINE void enter_phase(struct exec *ex, uint8_t ph, uint32_t over
     ex->rf = ph == EXEC_PH_CRUISE ? m->rf_c : m->rf_a;
     ex->q = mul48x16(ex->r, ex->rf, (uint16_t)over, &ex->qf); /* over < dt <= tick_us < 2^16 */
     set_qstep(ex);
-    set_coefs(ex);
-    phase_pulses(ex);
+    set_coefs(ex); /* the pulses follow in exec_tick */
 }
 
 /* Make move `m` (already prepared) the current one, starting `over` us
@@ -231,17 +213,39 @@ static EXEC_NOINLINE void rate_at_goal(struct exec *ex)
     set_scaled(ex);
 }
 
+/* `left` after the real-time ticks taken since arm() */
+static EXEC_NOINLINE void settle(struct exec *ex)
+{
+    ex->left -= mul16((uint16_t)(ex->nrt0 - ex->nrt), ex->tick_us);
+    ex->nrt0 = ex->nrt;
+}
+
+/* How many real-time ticks from now stay inside the phase (dt < left),
+ * at least: the tick's fast path only counts them down, and when they run
+ * out before the phase does the slow path arms again. Without dividing:
+ * ((left - 1) / 256) floor(2^24 / tick_us) / 2^16 <= (left - 1) / tick_us. */
+static EXEC_NOINLINE void arm(struct exec *ex)
+{
+    uint32_t l = ex->left == 0u ? 0u : (ex->left - 1u) >> 8;
+    ex->nrt = ex->nrt0 = (uint16_t)(mul16((uint16_t)(l > 65535u ? 65535u : l), ex->tick_rcp) >> 16);
+}
+
 void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz)
 {
     uint16_t step;
+    uint32_t rcp;
     sync_uptime(ex); /* the ticks so far at the old period */
+    settle(ex);
     ex->tick_us = (uint16_t)(UINT32_C(1000000) / tick_hz);
     ex->tick_ms_part = (uint16_t)(ex->tick_us / 1000u);
     ex->tick_us_part = (uint16_t)(ex->tick_us % 1000u);
+    rcp = UINT32_C(16777216) / ex->tick_us; /* < 2^16 for every allowed rate (<= 500 Hz) */
+    ex->tick_rcp = (uint16_t)(rcp > 65535u ? 65535u : rcp);
     step = (uint16_t)((uint32_t)EXEC_RATE_ONE * ex->tick_us / EXEC_RAMP_US);
     ex->ramp_step = step == 0u ? 1u : step;
     if (ex->state != EX_IDLE && ex->phase < EXEC_PH_DWELL)
         set_qstep(ex);
+    arm(ex);
 }
 
 void exec_init(struct exec *ex, uint16_t tick_hz)
@@ -289,6 +293,7 @@ void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct setti
         ex->phase = EXEC_PH_DWELL;
         ex->left = 0;
     }
+    arm(ex);
 }
 
 static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, int32_t beta)
@@ -317,6 +322,7 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
         ex->phase = EXEC_PH_DWELL;
         ex->left = 0;
     }
+    arm(ex);
 }
 
 /* The move that follows the current one, into mv[cur ^ 1]; 0 when none does. */
@@ -361,7 +367,7 @@ void exec_sync_pose(struct exec *ex)
 {
     const struct seg *g = &cur_mv(ex)->seg;
     uint32_t u;
-    uint16_t x = (uint16_t)(ex->q >> 16); /* as phase_pulses */
+    uint16_t x = (uint16_t)(ex->q >> 16); /* as exec_tick */
     if (ex->state == EX_IDLE)
         return;
     if (ex->neg)
@@ -449,10 +455,12 @@ void exec_refresh(struct exec *ex, const struct settings *s)
     /* a calibration changed while moving: the moves' pulses again */
     prepare_pulses(cur_mv(ex), s);
     ex->next_ok = 0;
+    settle(ex);
     if (ex->phase < EXEC_PH_DWELL)
         set_coefs(ex);
     else
         enter_phase(ex, EXEC_PH_DWELL, phase_us(cur_mv(ex), EXEC_PH_DWELL) - ex->left);
+    arm(ex);
 }
 
 /* The uptime from the ticks counted since the last call. */
@@ -501,8 +509,8 @@ static EXEC_NOINLINE void cross(struct exec *ex, const struct settings *s, uint3
         struct move *m = cur_mv(ex);
         /* the move's end: its last point, at the end of its dwell */
         seg_at(&m->seg, Q16_ONE, &ex->phi, &ex->beta);
-        ex->pulse[0] = m->pend[0];
-        ex->pulse[1] = m->pend[1];
+        ex->pulse[0] = m->sv[0].pend;
+        ex->pulse[1] = m->sv[1].pend;
         switch (ex->state) {
         case EX_APPROACH:
             /* the plan's t = 0, at this tick, at the loading pose */
@@ -546,53 +554,80 @@ static EXEC_NOINLINE void cross(struct exec *ex, const struct settings *s, uint3
 }
 
 
-/* A tick at a rate other than real time: bring the rate one step closer
- * to its goal, advance by the tick period times the rate. */
-static EXEC_NOINLINE void tick_scaled(struct exec *ex, const struct settings *s)
+/* Every tick but a real-time one inside the phase: a tick at another
+ * rate (bring the rate one step closer to its goal, advance by the tick
+ * period times the rate), or one that leaves the phase. */
+static EXEC_NOINLINE void tick_slow(struct exec *ex, const struct settings *s)
 {
-    uint16_t rate = ex->rate, goal = ex->rate_goal, step = ex->ramp_step;
     uint16_t dt = ex->tick_us;
-    if (rate < goal)
-        rate = (uint16_t)(goal - rate > step ? rate + step : goal);
-    else if (rate > goal)
-        rate = (uint16_t)(rate - goal > step ? rate - step : goal);
-    ex->rate = rate;
-    set_scaled(ex);
-    if (ex->rate != EXEC_RATE_ONE) { /* at EXEC_RATE_ONE the remainder stays */
-        uint32_t t = mul16(ex->tick_us, ex->rate) + ex->rate_rem;
-        ex->rate_rem = (uint16_t)(t & (EXEC_RATE_ONE - 1u));
-        dt = (uint16_t)(t >> 14);
+    settle(ex);
+    if (ex->scaled) {
+        uint16_t rate = ex->rate, goal = ex->rate_goal, step = ex->ramp_step;
+        if (rate < goal)
+            rate = (uint16_t)(goal - rate > step ? rate + step : goal);
+        else if (rate > goal)
+            rate = (uint16_t)(rate - goal > step ? rate - step : goal);
+        ex->rate = rate;
+        set_scaled(ex);
+        if (rate != EXEC_RATE_ONE) { /* at EXEC_RATE_ONE the remainder stays */
+            uint32_t t = mul16(dt, rate) + ex->rate_rem;
+            ex->rate_rem = (uint16_t)(t & (EXEC_RATE_ONE - 1u));
+            dt = (uint16_t)(t >> 14);
+        }
     }
     if (dt < ex->left) {
         ex->left -= dt;
-        if (ex->phase < EXEC_PH_DWELL) {
+        if (dt == ex->tick_us) {
+            ex->q += ex->qstep; /* real time (as the fast path) */
+        } else if (ex->phase < EXEC_PH_DWELL) {
             uint16_t df;
             uint32_t d = mul48x16(ex->r, ex->rf, dt, &df);
             uint16_t f = (uint16_t)(ex->qf + df);
             ex->q += d + (f < df);
             ex->qf = f;
-            phase_pulses(ex);
         }
     } else {
         cross(ex, s, dt - ex->left);
     }
+    if (!ex->scaled)
+        arm(ex);
+}
+
+/* v >> 3; on the AVR unrolled (avr-gcc -Os shifts in a loop: 15 cycles, not 6) */
+static inline uint16_t shr3(uint16_t v)
+{
+#if defined(__AVR__) && defined(__GNUC__)
+    __asm__("lsr %B0\n\tror %A0\n\tlsr %B0\n\tror %A0\n\tlsr %B0\n\tror %A0" : "+r"(v));
+    return v;
+#else
+    return (uint16_t)(v >> 3);
+#endif
 }
 
 void exec_tick(struct exec *ex, const struct settings *s)
 {
-    ex->ticks++; /* the uptime follows in exec_poll */
+    ex->ticks++; /* the uptime follows in exec_sync */
     if (ex->state != EX_IDLE) {
-        if (ex->scaled) {
-            tick_scaled(ex, s);
-        } else if (ex->tick_us < ex->left) {
-            /* inside the phase at real time: the common case */
-            ex->left -= ex->tick_us;
-            if (ex->phase < EXEC_PH_DWELL) {
-                ex->q += ex->qstep;
-                phase_pulses(ex);
-            }
+        if (ex->nrt != 0u && !ex->scaled) {
+            /* inside the phase at real time: the common case (q is not
+             * used in a dwell) */
+            ex->nrt--;
+            ex->q += ex->qstep;
         } else {
-            cross(ex, s, ex->tick_us - ex->left); /* sets the pulses */
+            tick_slow(ex, s);
+        }
+        if (ex->phase < EXEC_PH_DWELL) {
+            /* both pulses from q: three 16 x 16 products, no clamp (they
+             * lie between the move's end pulses, which prepare_pulses
+             * clamped) */
+            uint16_t x = (uint16_t)(ex->q >> 16);
+            uint8_t flip = ex->flip;
+            if (ex->neg)
+                x = (uint16_t)~x; /* 1 - q: the ramp left */
+            if (ex->sq)
+                x = (uint16_t)(((uint32_t)x * x) >> 16);
+            ex->pulse[0] = shr3((uint16_t)((ex->base[0] + (uint32_t)ex->coef[0] * ((flip & 1u) ? (uint16_t)~x : x)) >> 16));
+            ex->pulse[1] = shr3((uint16_t)((ex->base[1] + (uint32_t)ex->coef[1] * ((flip & 2u) ? (uint16_t)~x : x)) >> 16));
         }
     }
     /* the HAL keeps a pulse: write what changed */

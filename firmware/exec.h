@@ -44,10 +44,12 @@ struct move {
     uint32_t hold_us;     /* dwell after it */
     uint32_t r_a, r_c;    /* reciprocals of t_a and t_c, R = floor((2^48 - 1) / t): R / 2^16 ... */
     uint16_t rf_a, rf_c;  /* ... and R mod 2^16; 0 for an empty phase */
-    uint32_t p0[2], p1[2]; /* pulse at the start / end, 0.5 us in Q19, plus 1/2 for the rounding */
-    int16_t acc[2];       /* pulse change over the ramp (u_a of the whole), 0.5 us in Q3 */
-    int16_t cru[2];       /* ... over the cruise */
-    uint16_t pend[2];     /* pulse at the end (kin_pulse, exact) */
+    struct move_servo {
+        uint32_t p0, p1;  /* pulse at the start / end, 0.5 us in Q19, plus 1/2 for the rounding */
+        int16_t acc;      /* pulse change over the ramp (u_a of the whole), 0.5 us in Q3 */
+        int16_t cru;      /* ... over the cruise */
+        uint16_t pend;    /* pulse at the end (kin_pulse, exact) */
+    } sv[2];              /* left, right servo */
 };
 
 /* move phases */
@@ -67,7 +69,8 @@ struct exec {
     uint8_t scaled;       /* rate or rate_goal is not EXEC_RATE_ONE */
     uint16_t tick_us;     /* tick period */
     uint16_t ticks;       /* ticks so far (mod 2^16), for the uptime */
-    uint32_t left;        /* time left in the phase, us */
+    uint16_t nrt;         /* real-time ticks still inside the phase (counting down from nrt0) */
+    uint32_t left;        /* time left in the phase, us, when nrt was nrt0 */
     uint32_t q;           /* position in the phase, Q48 (q + qf / 2^16) / 2^32: R * time since its start */
     uint32_t qstep;       /* q's change per tick at real time, R * tick_us / 2^16 rounded */
     uint32_t base[2];     /* pulse at x = 0 (at x = 1 when flipped), Q19 + 1/2 */
@@ -76,6 +79,8 @@ struct exec {
     uint16_t pulse[2];    /* outputs, 0.5 us */
     uint16_t out[2];      /* what the HAL was last given (0xFFFF: nothing yet) */
     /* the rest */
+    uint16_t nrt0;
+    uint16_t tick_rcp;    /* floor(2^24 / tick_us), for arming nrt without dividing */
     uint16_t qf;
     uint16_t rate;        /* motion clock rate, EXEC_RATE_ONE = real time */
     uint16_t rate_goal;   /* where the rate ramps to: 0 when held, else the override */
