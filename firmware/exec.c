@@ -22,6 +22,7 @@ static uint32_t mul48x16(uint32_t r, uint16_t rf, uint16_t d, uint16_t *lo)
 }
 
 static EXEC_NOINLINE void sync_uptime(struct exec *ex);
+static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings *s);
 
 static EXEC_NOINLINE struct move *cur_mv(struct exec *ex) { return &ex->mv[ex->cur]; }
 
@@ -323,6 +324,7 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
         ex->left = 0;
     }
     arm(ex);
+    ex->next_ok = prepare_next(ex, s); /* the first step, now rather than in a tick */
 }
 
 /* The move that follows the current one, into mv[cur ^ 1]; 0 when none does. */
