@@ -1,14 +1,16 @@
 /* The executor: follows a plan step by step (docs/plan-format.md, "Motion
  * profile"), and moves the palms for jog, home and the approach to a
- * plan's loading pose with the same profile at the jog speed. Once per tick
- * it turns the commanded (phi, beta) into two pulses through the servo
- * calibration and writes them to the HAL.
+ * plan's loading pose with the same profile at the jog speed. Each move is
+ * prepared once, outside the tick (exec_poll); once per tick the executor
+ * advances the position in the move's current phase and turns it into two
+ * pulses through lines prepared from the servo calibration, and writes
+ * them to the HAL. phi/beta and the uptime follow in exec_sync.
  *
  * Time: each tick advances the motion clock by the tick period times a
- * rate (EXEC_RATE_ONE = 16384 = real time). `speed <percent>` sets the rate (<= 100 %, so
- * it only slows down), hold ramps it to 0 and resume back, in
- * EXEC_RAMP_US: the path stays exactly the plan's, only slower, and a hold
- * decelerates instead of jerking to a stop. */
+ * rate (EXEC_RATE_ONE = 16384 = real time). `speed <percent>` sets the
+ * rate (<= 100 %, so it only slows down), hold ramps it to 0 and resume
+ * back, in EXEC_RAMP_US: the path stays exactly the plan's, only slower,
+ * and a hold decelerates instead of jerking to a stop. */
 #ifndef FW_EXEC_H
 #define FW_EXEC_H
 
@@ -85,7 +87,7 @@ struct exec {
     uint16_t rate;        /* motion clock rate, EXEC_RATE_ONE = real time */
     uint16_t rate_goal;   /* where the rate ramps to: 0 when held, else the override */
     uint16_t ticks_seen;  /* ticks counted into the uptime */
-    uint32_t uptime_ms;   /* time since boot, from the ticks (brought up to date by exec_poll) */
+    uint32_t uptime_ms;   /* time since boot, from the ticks (brought up to date by exec_sync) */
     uint16_t uptime_us;   /* sub-millisecond part */
     uint16_t tick_ms_part; /* tick_us / 1000 and tick_us % 1000, for the uptime */
     uint16_t tick_us_part;
