@@ -273,28 +273,30 @@ void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings
 }
 
 /* A new current move from the pose, at its start. */
-static EXEC_NOINLINE void start_move(struct exec *ex, int32_t phi1, int32_t beta1, uint16_t omega, uint16_t accel,
-                       uint32_t hold_us, const struct settings *s)
-{
-    exec_sync_pose(ex);
-    ex->next_ok = 0;
-    prepare_move(cur_mv(ex), ex->phi, ex->beta, phi1, beta1, omega, accel, hold_us, s);
-    ex->pose_known = 1;
-    ex->raw = 0;
-    run_phases(ex, EXEC_PH_ACC, 0);
-}
-
-void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
+/* A move at the jog speed from the pose to (phi1, beta1), then hold_us:
+ * the current move, in `state`. */
+static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi1, int32_t beta1, uint32_t hold_us,
+                                     const struct settings *s)
 {
     if (ex->state == EX_IDLE)
         rate_at_goal(ex);
-    start_move(ex, phi, beta, s->jog_omega, s->jog_accel, 0, s);
-    ex->state = EX_MOVE;
-    if (ex->phase == EXEC_PH_END) { /* already there: done on the next tick */
+    exec_sync_pose(ex);
+    ex->next_ok = 0;
+    prepare_move(cur_mv(ex), ex->phi, ex->beta, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s);
+    ex->pose_known = 1;
+    ex->raw = 0;
+    ex->state = state;
+    run_phases(ex, EXEC_PH_ACC, 0);
+    if (ex->phase == EXEC_PH_END) { /* already there: the move ends on the next tick */
         ex->phase = EXEC_PH_DWELL;
         ex->left = 0;
     }
     arm(ex);
+}
+
+void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
+{
+    start_move(ex, EX_MOVE, phi, beta, 0, s);
 }
 
 static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, int32_t beta)
@@ -311,19 +313,12 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
     ex->plan_id = h->id;
     ex->load_phi = h->load_phi;
     ex->load_beta = h->load_beta;
-    if (ex->state == EX_IDLE)
-        rate_at_goal(ex);
     ex->runs_total = count;
     ex->run_no = 1;
     ex->step = 0;
     exec_sync_pose(ex);
-    start_move(ex, ex->load_phi, ex->load_beta, s->jog_omega, s->jog_accel, approach_hold(ex, ex->phi, ex->beta), s);
-    ex->state = EX_APPROACH;
-    if (ex->phase == EXEC_PH_END) { /* at the loading pose: the plan starts on the next tick */
-        ex->phase = EXEC_PH_DWELL;
-        ex->left = 0;
-    }
-    arm(ex);
+    /* the approach; at the loading pose already, the plan starts on the next tick */
+    start_move(ex, EX_APPROACH, ex->load_phi, ex->load_beta, approach_hold(ex, ex->phi, ex->beta), s);
     ex->next_ok = prepare_next(ex, s); /* the first step, now rather than in a tick */
 }
 

@@ -120,6 +120,9 @@ uint32_t seg_fraction(const struct seg *g, uint32_t t)
 }
 
 /* d * u / 65536 rounded, for |d| < 65536 and u <= 65536: m * u < 2^32. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static int32_t scale_q16(int32_t d, uint32_t u)
 {
     uint32_t m = (uint32_t)fw_abs32(d);
