@@ -488,13 +488,17 @@ static EXEC_NOINLINE void note_event(struct exec *ex, uint8_t ev)
     }
 }
 
-/* Switch to the move that follows (prepared by exec_poll, or now). */
-static EXEC_NOINLINE void take_next(struct exec *ex, const struct settings *s)
+/* Switch to the move that follows (prepared by exec_poll, or now); 0 when
+ * none does (a jog's end, the last run's end). */
+static EXEC_NOINLINE uint8_t take_next(struct exec *ex, const struct settings *s)
 {
     if (!ex->next_ok)
-        prepare_next(ex, s);
+        ex->next_ok = prepare_next(ex, s);
+    if (!ex->next_ok)
+        return 0;
     ex->cur ^= 1u;
     ex->next_ok = 0;
+    return 1;
 }
 
 /* The tick passed the end of a phase, `over` us ago: the phases and moves
@@ -508,48 +512,41 @@ static EXEC_NOINLINE void cross(struct exec *ex, const struct settings *s, uint3
         seg_at(&m->seg, Q16_ONE, &ex->phi, &ex->beta);
         ex->pulse[0] = m->sv[0].pend;
         ex->pulse[1] = m->sv[1].pend;
-        switch (ex->state) {
-        case EX_APPROACH:
+        if (!take_next(ex, s)) {
+            if (ex->state == EX_RUN) {
+                ex->step++;
+                note_event(ex, EXEC_EV_RUN_DONE);
+            } else {
+                note_event(ex, EXEC_EV_MOVE_DONE);
+            }
+            go_idle(ex);
+            return;
+        }
+        if (ex->state == EX_APPROACH) {
             /* the plan's t = 0, at this tick, at the loading pose */
-            take_next(ex, s);
             ex->state = EX_RUN;
             ex->step = 0;
             note_event(ex, EXEC_EV_RUN_START);
-            over = run_phases(ex, EXEC_PH_ACC, 0);
-            break;
-        case EX_RUN:
-            if ((uint8_t)(ex->step + 1u) < ex->step_count) {
-                take_next(ex, s);
-                ex->step++;
-                over = run_phases(ex, EXEC_PH_ACC, over); /* steps follow each other with no gap */
-                break;
-            }
-            /* the plan's end */
-            if (ex->runs_total == 0u || ex->run_no < ex->runs_total) {
-                take_next(ex, s);
-                note_event(ex, EXEC_EV_RUN_DONE);
-                ex->run_no++;
-                ex->step = 0;
-                ex->state = EX_APPROACH;
-                run_phases(ex, EXEC_PH_ACC, 0);
-                if (ex->phase == EXEC_PH_END) { /* no approach: the plan starts on the next tick */
-                    ex->phase = EXEC_PH_DWELL;
-                    ex->left = 0;
-                }
-            } else {
-                ex->step++;
-                go_idle(ex);
-                note_event(ex, EXEC_EV_RUN_DONE);
-            }
-            return;
-        default: /* EX_MOVE */
-            go_idle(ex);
-            note_event(ex, EXEC_EV_MOVE_DONE);
+            over = 0;
+        } else if ((uint8_t)(ex->step + 1u) < ex->step_count) {
+            ex->step++; /* steps follow each other with no gap */
+        } else {
+            /* the plan's end; the next run's approach starts at this tick */
+            note_event(ex, EXEC_EV_RUN_DONE);
+            ex->run_no++;
+            ex->step = 0;
+            ex->state = EX_APPROACH;
+            over = 0;
+        }
+        over = run_phases(ex, EXEC_PH_ACC, over);
+        if (ex->state == EX_APPROACH && ex->phase == EXEC_PH_END) {
+            /* no approach: the plan starts on the next tick */
+            ex->phase = EXEC_PH_DWELL;
+            ex->left = 0;
             return;
         }
     }
 }
-
 
 /* Every tick but a real-time one inside the phase: a tick at another
  * rate (bring the rate one step closer to its goal, advance by the tick
