@@ -34,7 +34,7 @@ rm -f "$out/sim.log"
   >"$out/sim.out" 2>"$out/sim.err" &
 sim=$!
 trap 'kill $sim 2>/dev/null || true' EXIT
-for _ in $(seq 50); do grep -q '^pty: ' "$out/sim.out" 2>/dev/null && break; sleep 0.1; done
+for _ in $(seq 300); do grep -q "^pty: " "$out/sim.out" 2>/dev/null && break; sleep 0.1; done  # up to 30 s on a busy machine
 port=$(sed -n 's/^pty: //p' "$out/sim.out")
 "$PY" - "$port" <<'PYEOF'
 import sys, time
