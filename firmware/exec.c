@@ -1,32 +1,252 @@
 #include "exec.h"
+#include "fw_port.h"
 #include "hal.h"
 #include "kin.h"
 
-/* Each servo's calibration constants, prepared again only when the
- * calibration changes, so a tick divides by nothing (kin_pulse_lin). */
-static uint16_t pulse_of(struct exec *ex, const struct settings *s, uint8_t ch, int32_t psi2)
+/* 16 x 16 -> 32 bits. Not inlined: avr-gcc 5.4 turns an inlined product of
+ * parts of 32-bit values into a full 32 x 32 multiplication. */
+#if defined(__GNUC__)
+#define EXEC_NOINLINE __attribute__((noinline))
+#else
+#define EXEC_NOINLINE
+#endif
+static EXEC_NOINLINE uint32_t mul16(uint16_t a, uint16_t b) { return (uint32_t)a * b; }
+static EXEC_NOINLINE int32_t smul16(int16_t a, uint16_t b) { return (int32_t)a * (int32_t)b; }
+
+/* (hi, lo) = (r * 2^16 + rf) * d mod 2^48: a Q48 reciprocal times a time */
+static uint32_t mul48x16(uint32_t r, uint16_t rf, uint16_t d, uint16_t *lo)
 {
-    if (!kin_lin_fresh(&ex->lin[ch], &s->cal[ch]))
-        kin_lin_init(&ex->lin[ch], &s->cal[ch]);
-    return kin_pulse_lin(&ex->lin[ch], &s->cal[ch], psi2);
+    uint32_t p0 = mul16(rf, d);
+    *lo = (uint16_t)p0;
+    return (p0 >> 16) + mul16((uint16_t)r, d) + (mul16((uint16_t)(r >> 16), d) << 16);
 }
 
-static void compute_pulses(struct exec *ex, const struct settings *s)
+static EXEC_NOINLINE void sync_uptime(struct exec *ex);
+static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings *s);
+
+static EXEC_NOINLINE struct move *cur_mv(struct exec *ex) { return &ex->mv[ex->cur]; }
+
+/* ---- preparing a move (outside the tick: divisions, 64-bit seg_setup) ---- */
+
+static EXEC_NOINLINE int16_t clamp16(int32_t v)
+{
+    return (int16_t)(v > INT32_C(32767) ? INT32_C(32767) : v < -INT32_C(32767) ? -INT32_C(32767) : v);
+}
+
+/* A pulse in Q3 clamped to 500 ... 2500 us (the last guard: checked plans
+ * never reach it; the tick's pulses lie between a move's end pulses). */
+static EXEC_NOINLINE int32_t clamp_q3(int32_t p3)
+{
+    if (p3 < INT32_C(8) * (int32_t)KIN_PULSE_MIN)
+        p3 = INT32_C(8) * (int32_t)KIN_PULSE_MIN;
+    if (p3 > INT32_C(8) * (int32_t)KIN_PULSE_MAX)
+        p3 = INT32_C(8) * (int32_t)KIN_PULSE_MAX;
+    return p3;
+}
+
+/* Q3 to the Q19 of ex->base, plus 1/2 for the rounding */
+static EXEC_NOINLINE uint32_t q19(int32_t p3) { return ((uint32_t)p3 << 16) + (UINT32_C(1) << 18); }
+
+/* Each servo's pulse along the move, from the calibration. */
+static EXEC_NOINLINE void prepare_pulses(struct move *m, const struct settings *s)
+{
+    const struct seg *g = &m->seg;
+    /* 2 psi = pi + 2 beta +- phi: + for the left palm, - for the right one */
+    int32_t a = KIN_PI + 2 * g->beta0, b = a + 2 * g->dbeta;
+    int32_t phi0 = g->phi0, phi1 = g->phi0 + g->dphi;
+    uint8_t ch;
+    for (ch = 0; ch < 2u; ch++) {
+        const struct servo_cal *c = &s->cal[ch];
+        struct move_servo *v = &m->sv[ch];
+        int32_t p0 = clamp_q3(kin_pulse_line(c, a + phi0, 3)), p1 = clamp_q3(kin_pulse_line(c, b + phi1, 3));
+        int16_t d3 = clamp16(p1 - p0);
+        /* u_a d3 rounded (u_a <= 1/2; >> of a negative value: arithmetic in gcc and clang) */
+        int16_t acc = (int16_t)((smul16(d3, (uint16_t)g->u_a) + INT32_C(32768)) >> 16);
+        v->p0 = q19(p0);
+        v->p1 = q19(p1);
+        v->acc = acc;
+        v->cru = clamp16((int32_t)d3 - 2 * (int32_t)acc);
+        v->pend = kin_pulse(c, b + phi1);
+        phi0 = -phi0;
+        phi1 = -phi1;
+    }
+}
+
+static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
+                         uint16_t omega, uint16_t accel, uint32_t hold_us, const struct settings *s)
+{
+    if (seg_setup(&m->seg, phi0, beta0, phi1, beta1, omega, accel) != 0u) {
+        /* cannot happen for checked plans; jog speeds are >= 1e-3 rad/s
+         * and jogs shorter than pi: jump rather than hang */
+        seg_setup(&m->seg, phi1, beta1, phi1, beta1, omega, accel);
+    }
+    m->hold_us = hold_us;
+    m->r_a = seg_recip(m->seg.t_a, &m->rf_a);
+    m->r_c = seg_recip(m->seg.t_c, &m->rf_c);
+    prepare_pulses(m, s);
+}
+
+/* ---- the tick's phase machine ---- */
+
+static EXEC_NOINLINE uint32_t phase_us(const struct move *m, uint8_t ph)
+{
+    switch (ph) {
+    case EXEC_PH_ACC:
+    case EXEC_PH_DEC:
+        return m->seg.t_a;
+    case EXEC_PH_CRUISE:
+        return m->seg.t_c;
+    default:
+        return m->hold_us;
+    }
+}
+
+/* q's change per real-time tick, rounded to 2^-32 of the phase: over n
+ * ticks q is off by n / 2^33 of the phase at most (meaningless, never
+ * used, when the phase is shorter than a tick) */
+static void set_qstep(struct exec *ex)
+{
+    uint16_t f;
+    uint32_t d = mul48x16(ex->r, ex->rf, ex->tick_us, &f);
+    ex->qstep = d + (f >> 15);
+}
+
+/* The pulse line of the current phase: pulse = base + coef * x, with
+ * coef >= 0 (a falling pulse goes with 1 - x = ~x, and its base is the
+ * other end), so the tick multiplies unsigned. */
+static EXEC_NOINLINE void set_coefs(struct exec *ex)
+{
+    const struct move *m = cur_mv(ex);
+    uint8_t ch;
+    ex->flip = 0;
+    for (ch = 0; ch < 2u; ch++) {
+        uint32_t b;
+        int16_t c;
+        switch (ex->phase) {
+        case EXEC_PH_ACC:
+            b = m->sv[ch].p0;
+            c = m->sv[ch].acc;
+            break;
+        case EXEC_PH_CRUISE:
+            b = m->sv[ch].p0 + ((uint32_t)(int32_t)m->sv[ch].acc << 16);
+            c = m->sv[ch].cru;
+            break;
+        default:
+            b = m->sv[ch].p1;
+            c = (int16_t)-m->sv[ch].acc;
+            break;
+        }
+        if (c < 0) {
+            /* b - |c| x = (b - 65535 |c|) + |c| (65535 - x) */
+            c = (int16_t)-c;
+            b -= ((uint32_t)(uint16_t)c << 16) - (uint16_t)c;
+            ex->flip = (uint8_t)(ex->flip | (1u << ch));
+        }
+        ex->base[ch] = b;
+        ex->coef[ch] = (uint16_t)c;
+    }
+}
+
+/* Start phase ph of the current move `over` us after its start (over < its length). */
+static EXEC_NOINLINE void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
+{
+    const struct move *m = cur_mv(ex);
+    ex->phase = ph;
+    ex->left = phase_us(m, ph) - over;
+    if (ph == EXEC_PH_DWELL) {
+        ex->pulse[0] = m->sv[0].pend;
+        ex->pulse[1] = m->sv[1].pend;
+        return;
+    }
+    ex->sq = ph != EXEC_PH_CRUISE;
+    ex->neg = ph == EXEC_PH_DEC;
+    ex->r = ph == EXEC_PH_CRUISE ? m->r_c : m->r_a;
+    ex->rf = ph == EXEC_PH_CRUISE ? m->rf_c : m->rf_a;
+    ex->q = mul48x16(ex->r, ex->rf, (uint16_t)over, &ex->qf); /* over < dt <= tick_us < 2^16 */
+    set_qstep(ex);
+    set_coefs(ex); /* the pulses follow in exec_tick */
+}
+
+/* Make move `m` (already prepared) the current one, starting `over` us
+ * after its start: its phases from the first that `over` does not pass.
+ * Returns the time past its end (0 ... over) when over reaches beyond it,
+ * with ex->phase = EXEC_PH_END; else 0. */
+static EXEC_NOINLINE uint32_t run_phases(struct exec *ex, uint8_t ph, uint32_t over)
+{
+    const struct move *m = cur_mv(ex);
+    for (; ph < EXEC_PH_END; ph++) {
+        uint32_t len = phase_us(m, ph);
+        if (over < len) {
+            enter_phase(ex, ph, over);
+            return 0;
+        }
+        over -= len;
+    }
+    ex->phase = EXEC_PH_END;
+    return over;
+}
+
+/* ---- commands ---- */
+
+static EXEC_NOINLINE void compute_pulses(struct exec *ex, const struct settings *s)
 {
     if (ex->raw)
         return;
-    ex->pulse[HAL_PWM_LEFT] = pulse_of(ex, s, HAL_PWM_LEFT, kin_psi2_left(ex->phi, ex->beta));
-    ex->pulse[HAL_PWM_RIGHT] = pulse_of(ex, s, HAL_PWM_RIGHT, kin_psi2_right(ex->phi, ex->beta));
+    ex->pulse[HAL_PWM_LEFT] = kin_pulse(&s->cal[HAL_PWM_LEFT], kin_psi2_left(ex->phi, ex->beta));
+    ex->pulse[HAL_PWM_RIGHT] = kin_pulse(&s->cal[HAL_PWM_RIGHT], kin_psi2_right(ex->phi, ex->beta));
+}
+
+static EXEC_NOINLINE void set_scaled(struct exec *ex)
+{
+    ex->scaled = ex->rate != EXEC_RATE_ONE || ex->rate_goal != EXEC_RATE_ONE;
+}
+
+static EXEC_NOINLINE void set_goal(struct exec *ex)
+{
+    ex->rate_goal = ex->held ? 0u : (uint16_t)(((uint32_t)ex->override_pct * EXEC_RATE_ONE + 50u) / 100u);
+    set_scaled(ex);
+}
+
+/* the rate jumps to its goal (when nothing moves) */
+static EXEC_NOINLINE void rate_at_goal(struct exec *ex)
+{
+    ex->rate = ex->rate_goal;
+    set_scaled(ex);
+}
+
+/* `left` after the real-time ticks taken since arm() */
+static EXEC_NOINLINE void settle(struct exec *ex)
+{
+    ex->left -= mul16((uint16_t)(ex->nrt0 - ex->nrt), ex->tick_us);
+    ex->nrt0 = ex->nrt;
+}
+
+/* How many real-time ticks from now stay inside the phase (dt < left),
+ * at least: the tick's fast path only counts them down, and when they run
+ * out before the phase does the slow path arms again. Without dividing:
+ * ((left - 1) / 256) floor(2^24 / tick_us) / 2^16 <= (left - 1) / tick_us. */
+static EXEC_NOINLINE void arm(struct exec *ex)
+{
+    uint32_t l = ex->left == 0u ? 0u : (ex->left - 1u) >> 8;
+    ex->nrt = ex->nrt0 = (uint16_t)(mul16((uint16_t)(l > 65535u ? 65535u : l), ex->tick_rcp) >> 16);
 }
 
 void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz)
 {
     uint16_t step;
+    uint32_t rcp;
+    sync_uptime(ex); /* the ticks so far at the old period */
+    settle(ex);
     ex->tick_us = (uint16_t)(UINT32_C(1000000) / tick_hz);
     ex->tick_ms_part = (uint16_t)(ex->tick_us / 1000u);
     ex->tick_us_part = (uint16_t)(ex->tick_us % 1000u);
+    rcp = UINT32_C(16777216) / ex->tick_us; /* < 2^16 for every allowed rate (<= 500 Hz) */
+    ex->tick_rcp = (uint16_t)(rcp > 65535u ? 65535u : rcp);
     step = (uint16_t)((uint32_t)EXEC_RATE_ONE * ex->tick_us / EXEC_RAMP_US);
     ex->ramp_step = step == 0u ? 1u : step;
+    if (ex->state != EX_IDLE && ex->phase < EXEC_PH_DWELL)
+        set_qstep(ex);
+    arm(ex);
 }
 
 void exec_init(struct exec *ex, uint16_t tick_hz)
@@ -36,7 +256,9 @@ void exec_init(struct exec *ex, uint16_t tick_hz)
     for (i = 0; i < sizeof *ex; i++)
         p[i] = 0;
     ex->override_pct = 100;
-    ex->rate = EXEC_RATE_ONE;
+    ex->out[0] = ex->out[1] = 0xFFFFu;
+    set_goal(ex);
+    rate_at_goal(ex);
     exec_set_tick_hz(ex, tick_hz);
 }
 
@@ -50,38 +272,36 @@ void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings
     compute_pulses(ex, s);
 }
 
-static uint16_t rate_target(const struct exec *ex)
+/* A new current move from the pose, at its start. */
+/* A move at the jog speed from the pose to (phi1, beta1), then hold_us:
+ * the current move, in `state`. */
+static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi1, int32_t beta1, uint32_t hold_us,
+                                     const struct settings *s)
 {
-    return ex->held ? 0u : (uint16_t)(ex->override_pct * 100u);
-}
-
-static void start_segment(struct exec *ex, int32_t phi1, int32_t beta1, uint16_t omega, uint16_t accel,
-                          uint32_t hold_us)
-{
-    if (seg_setup(&ex->seg, ex->phi, ex->beta, phi1, beta1, omega, accel) != 0u) {
-        /* cannot happen for checked plans; jog speeds are >= 1e-3 rad/s
-         * and jogs shorter than pi: jump rather than hang */
-        seg_setup(&ex->seg, phi1, beta1, phi1, beta1, omega, accel);
+    if (ex->state == EX_IDLE)
+        rate_at_goal(ex);
+    exec_sync_pose(ex);
+    ex->next_ok = 0;
+    prepare_move(cur_mv(ex), ex->phi, ex->beta, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s);
+    ex->pose_known = 1;
+    ex->raw = 0;
+    ex->state = state;
+    run_phases(ex, EXEC_PH_ACC, 0);
+    if (ex->phase == EXEC_PH_END) { /* already there: the move ends on the next tick */
+        ex->phase = EXEC_PH_DWELL;
+        ex->left = 0;
     }
-    ex->seg_hold_us = hold_us;
-    ex->t = 0;
+    arm(ex);
 }
 
 void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
-    if (ex->state == EX_IDLE)
-        ex->rate = rate_target(ex);
-    ex->raw = 0;
-    ex->state = EX_MOVE;
-    start_segment(ex, phi, beta, s->jog_omega, s->jog_accel, 0);
+    start_move(ex, EX_MOVE, phi, beta, 0, s);
 }
 
-static void start_approach(struct exec *ex, const struct settings *s)
+static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, int32_t beta)
 {
-    ex->state = EX_APPROACH;
-    ex->raw = 0;
-    start_segment(ex, ex->load_phi, ex->load_beta, s->jog_omega, s->jog_accel,
-                  (ex->phi == ex->load_phi && ex->beta == ex->load_beta) ? 0u : EXEC_APPROACH_SETTLE_US);
+    return (phi == ex->load_phi && beta == ex->load_beta) ? 0u : EXEC_APPROACH_SETTLE_US;
 }
 
 void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr *h, uint16_t count,
@@ -93,19 +313,79 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
     ex->plan_id = h->id;
     ex->load_phi = h->load_phi;
     ex->load_beta = h->load_beta;
-    if (ex->state == EX_IDLE)
-        ex->rate = rate_target(ex);
     ex->runs_total = count;
     ex->run_no = 1;
     ex->step = 0;
-    start_approach(ex, s);
+    exec_sync_pose(ex);
+    /* the approach; at the loading pose already, the plan starts on the next tick */
+    start_move(ex, EX_APPROACH, ex->load_phi, ex->load_beta, approach_hold(ex, ex->phi, ex->beta), s);
+    ex->next_ok = prepare_next(ex, s); /* the first step, now rather than in a tick */
 }
 
-static void load_step(struct exec *ex)
+/* The move that follows the current one, into mv[cur ^ 1]; 0 when none does. */
+static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings *s)
 {
     struct plan_step st;
-    plan_read_step(&ex->plan, ex->step, &st);
-    start_segment(ex, st.phi, st.beta, st.omega, ex->accel, (uint32_t)st.dwell * PLAN_DWELL_US);
+    uint16_t accel = ex->accel;
+    uint32_t hold;
+    int32_t phi, beta;
+    seg_at(&cur_mv(ex)->seg, Q16_ONE, &phi, &beta); /* where the current move ends */
+    if (ex->state == EX_APPROACH || (ex->state == EX_RUN && (uint8_t)(ex->step + 1u) < ex->step_count)) {
+        /* a plan step: the first after the approach */
+        plan_read_step(&ex->plan, ex->state == EX_APPROACH ? 0u : (uint8_t)(ex->step + 1u), &st);
+        hold = (uint32_t)st.dwell * PLAN_DWELL_US;
+    } else if (ex->state == EX_RUN && (ex->runs_total == 0u || ex->run_no < ex->runs_total)) {
+        /* the approach of the next run */
+        st.phi = ex->load_phi;
+        st.beta = ex->load_beta;
+        st.omega = s->jog_omega;
+        accel = s->jog_accel;
+        hold = approach_hold(ex, phi, beta);
+    } else {
+        return 0;
+    }
+    prepare_move(&ex->mv[ex->cur ^ 1u], phi, beta, st.phi, st.beta, st.omega, accel, hold, s);
+    return 1;
+}
+
+void exec_sync(struct exec *ex)
+{
+    sync_uptime(ex);
+    exec_sync_pose(ex);
+}
+
+void exec_poll(struct exec *ex, const struct settings *s)
+{
+    if ((ex->state == EX_RUN || ex->state == EX_APPROACH) && !ex->next_ok)
+        ex->next_ok = prepare_next(ex, s);
+}
+
+void exec_sync_pose(struct exec *ex)
+{
+    const struct seg *g = &cur_mv(ex)->seg;
+    uint32_t u;
+    uint16_t x = (uint16_t)(ex->q >> 16); /* as exec_tick */
+    if (ex->state == EX_IDLE)
+        return;
+    if (ex->neg)
+        x = (uint16_t)~x;
+    if (ex->sq)
+        x = (uint16_t)(mul16(x, x) >> 16);
+    switch (ex->phase) {
+    case EXEC_PH_ACC:
+        u = (mul16((uint16_t)g->u_a, x) + 32768u) >> 16;
+        break;
+    case EXEC_PH_CRUISE:
+        u = g->u_a + (((Q16_ONE - 2u * g->u_a) * x + 32768u) >> 16);
+        break;
+    case EXEC_PH_DEC:
+        u = Q16_ONE - ((mul16((uint16_t)g->u_a, x) + 32768u) >> 16);
+        break;
+    default:
+        u = Q16_ONE;
+        break;
+    }
+    seg_at(g, u, &ex->phi, &ex->beta);
 }
 
 void exec_raw_pulse(struct exec *ex, uint8_t channel, uint16_t half_us, const struct settings *s)
@@ -127,15 +407,27 @@ void exec_hold(struct exec *ex)
 {
     if (ex->state != EX_IDLE)
         ex->held = 1;
+    set_goal(ex);
 }
 
-void exec_resume(struct exec *ex) { ex->held = 0; }
+void exec_resume(struct exec *ex)
+{
+    ex->held = 0;
+    set_goal(ex);
+}
 
-void exec_stop(struct exec *ex)
+static EXEC_NOINLINE void go_idle(struct exec *ex)
 {
     ex->state = EX_IDLE;
     ex->held = 0;
-    ex->rate = rate_target(ex);
+    set_goal(ex);
+    rate_at_goal(ex);
+}
+
+void exec_stop(struct exec *ex)
+{
+    exec_sync_pose(ex);
+    go_idle(ex);
     ex->rate_rem = 0;
 }
 
@@ -146,14 +438,45 @@ void exec_set_override(struct exec *ex, uint8_t percent)
     if (percent > 100u)
         percent = 100u;
     ex->override_pct = percent;
+    set_goal(ex);
     if (ex->state == EX_IDLE)
-        ex->rate = rate_target(ex);
+        rate_at_goal(ex);
 }
 
-void exec_refresh(struct exec *ex, const struct settings *s) { compute_pulses(ex, s); }
-
-static void note_event(struct exec *ex, uint8_t ev)
+void exec_refresh(struct exec *ex, const struct settings *s)
 {
+    if (ex->state == EX_IDLE) {
+        compute_pulses(ex, s);
+        return;
+    }
+    /* a calibration changed while moving: the moves' pulses again */
+    prepare_pulses(cur_mv(ex), s);
+    ex->next_ok = 0;
+    settle(ex);
+    if (ex->phase < EXEC_PH_DWELL)
+        set_coefs(ex);
+    else
+        enter_phase(ex, EXEC_PH_DWELL, phase_us(cur_mv(ex), EXEC_PH_DWELL) - ex->left);
+    arm(ex);
+}
+
+/* The uptime from the ticks counted since the last call. */
+static EXEC_NOINLINE void sync_uptime(struct exec *ex)
+{
+    while (ex->ticks_seen != ex->ticks) {
+        ex->ticks_seen++;
+        ex->uptime_ms += ex->tick_ms_part;
+        ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us_part);
+        if (ex->uptime_us >= 1000u) {
+            ex->uptime_us = (uint16_t)(ex->uptime_us - 1000u);
+            ex->uptime_ms++;
+        }
+    }
+}
+
+static EXEC_NOINLINE void note_event(struct exec *ex, uint8_t ev)
+{
+    sync_uptime(ex);
     ex->events |= ev;
     ex->ev_run = ex->run_no;
     if (ev == EXEC_EV_RUN_START) {
@@ -165,105 +488,145 @@ static void note_event(struct exec *ex, uint8_t ev)
     }
 }
 
-/* Bring the rate one step closer to its target: EXEC_RATE_ONE per EXEC_RAMP_US. */
-static void ramp_rate(struct exec *ex)
+/* Switch to the move that follows (prepared by exec_poll, or now); 0 when
+ * none does (a jog's end, the last run's end). */
+static EXEC_NOINLINE uint8_t take_next(struct exec *ex, const struct settings *s)
 {
-    uint16_t target = rate_target(ex);
-    uint16_t step = ex->ramp_step;
-    if (ex->rate < target)
-        ex->rate = (uint16_t)(target - ex->rate > step ? ex->rate + step : target);
-    else if (ex->rate > target)
-        ex->rate = (uint16_t)(ex->rate - target > step ? ex->rate - step : target);
+    if (!ex->next_ok)
+        ex->next_ok = prepare_next(ex, s);
+    if (!ex->next_ok)
+        return 0;
+    ex->cur ^= 1u;
+    ex->next_ok = 0;
+    return 1;
 }
 
-/* Advance the running plan across finished steps; returns 0 when the
- * executor left EX_RUN. */
-static uint8_t advance_run(struct exec *ex, const struct settings *s)
+/* The tick passed the end of a phase, `over` us ago: the phases and moves
+ * that follow (rare: a few times per move). */
+static EXEC_NOINLINE void cross(struct exec *ex, const struct settings *s, uint32_t over)
 {
-    while (ex->t >= ex->seg.t_total + ex->seg_hold_us) {
-        ex->t -= ex->seg.t_total + ex->seg_hold_us;
-        ex->phi = ex->seg.phi0 + ex->seg.dphi;
-        ex->beta = ex->seg.beta0 + ex->seg.dbeta;
-        ex->step++;
-        if (ex->step < ex->step_count) {
-            uint32_t carry = ex->t;
-            load_step(ex);
-            ex->t = carry; /* steps follow each other with no gap */
-            continue;
+    over = run_phases(ex, (uint8_t)(ex->phase + 1u), over);
+    while (ex->phase == EXEC_PH_END) {
+        struct move *m = cur_mv(ex);
+        /* the move's end: its last point, at the end of its dwell */
+        seg_at(&m->seg, Q16_ONE, &ex->phi, &ex->beta);
+        ex->pulse[0] = m->sv[0].pend;
+        ex->pulse[1] = m->sv[1].pend;
+        if (!take_next(ex, s)) {
+            if (ex->state == EX_RUN) {
+                ex->step++;
+                note_event(ex, EXEC_EV_RUN_DONE);
+            } else {
+                note_event(ex, EXEC_EV_MOVE_DONE);
+            }
+            go_idle(ex);
+            return;
         }
-        /* the plan's end: its last point, at the end of the last dwell */
-        if (ex->runs_total == 0u || ex->run_no < ex->runs_total) {
+        if (ex->state == EX_APPROACH) {
+            /* the plan's t = 0, at this tick, at the loading pose */
+            ex->state = EX_RUN;
+            ex->step = 0;
+            note_event(ex, EXEC_EV_RUN_START);
+            over = 0;
+        } else if ((uint8_t)(ex->step + 1u) < ex->step_count) {
+            ex->step++; /* steps follow each other with no gap */
+        } else {
+            /* the plan's end; the next run's approach starts at this tick */
             note_event(ex, EXEC_EV_RUN_DONE);
             ex->run_no++;
             ex->step = 0;
-            start_approach(ex, s);
-        } else {
-            ex->state = EX_IDLE;
-            ex->held = 0;
-            note_event(ex, EXEC_EV_RUN_DONE);
+            ex->state = EX_APPROACH;
+            over = 0;
         }
-        return 0;
+        over = run_phases(ex, EXEC_PH_ACC, over);
+        if (ex->state == EX_APPROACH && ex->phase == EXEC_PH_END) {
+            /* no approach: the plan starts on the next tick */
+            ex->phase = EXEC_PH_DWELL;
+            ex->left = 0;
+            return;
+        }
     }
-    return 1;
+}
+
+/* Every tick but a real-time one inside the phase: a tick at another
+ * rate (bring the rate one step closer to its goal, advance by the tick
+ * period times the rate), or one that leaves the phase. */
+static EXEC_NOINLINE void tick_slow(struct exec *ex, const struct settings *s)
+{
+    uint16_t dt = ex->tick_us;
+    settle(ex);
+    if (ex->scaled) {
+        uint16_t rate = ex->rate, goal = ex->rate_goal, step = ex->ramp_step;
+        if (rate < goal)
+            rate = (uint16_t)(goal - rate > step ? rate + step : goal);
+        else if (rate > goal)
+            rate = (uint16_t)(rate - goal > step ? rate - step : goal);
+        ex->rate = rate;
+        set_scaled(ex);
+        if (rate != EXEC_RATE_ONE) { /* at EXEC_RATE_ONE the remainder stays */
+            uint32_t t = mul16(dt, rate) + ex->rate_rem;
+            ex->rate_rem = (uint16_t)(t & (EXEC_RATE_ONE - 1u));
+            dt = (uint16_t)(t >> 14);
+        }
+    }
+    if (dt < ex->left) {
+        ex->left -= dt;
+        if (dt == ex->tick_us) {
+            ex->q += ex->qstep; /* real time (as the fast path) */
+        } else if (ex->phase < EXEC_PH_DWELL) {
+            uint16_t df;
+            uint32_t d = mul48x16(ex->r, ex->rf, dt, &df);
+            uint16_t f = (uint16_t)(ex->qf + df);
+            ex->q += d + (f < df);
+            ex->qf = f;
+        }
+    } else {
+        cross(ex, s, dt - ex->left);
+    }
+    if (!ex->scaled)
+        arm(ex);
+}
+
+/* v >> 3; on the AVR unrolled (avr-gcc -Os shifts in a loop: 15 cycles, not 6) */
+static inline uint16_t shr3(uint16_t v)
+{
+#if defined(__AVR__) && defined(__GNUC__)
+    __asm__("lsr %B0\n\tror %A0\n\tlsr %B0\n\tror %A0\n\tlsr %B0\n\tror %A0" : "+r"(v));
+    return v;
+#else
+    return (uint16_t)(v >> 3);
+#endif
 }
 
 void exec_tick(struct exec *ex, const struct settings *s)
 {
-    uint32_t dt;
-    ex->uptime_ms += ex->tick_ms_part;
-    ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us_part);
-    if (ex->uptime_us >= 1000u) {
-        ex->uptime_us = (uint16_t)(ex->uptime_us - 1000u);
-        ex->uptime_ms++;
-    }
+    ex->ticks++; /* the uptime follows in exec_sync */
     if (ex->state != EX_IDLE) {
-        ramp_rate(ex);
-        if (ex->rate == EXEC_RATE_ONE) {
-            /* real time: dt = tick_us exactly, the remainder stays */
-            dt = ex->tick_us;
-        } else if (ex->rate == 0u) {
-            dt = 0; /* held: rate_rem < EXEC_RATE_ONE stays */
+        if (ex->nrt != 0u && !ex->scaled) {
+            /* inside the phase at real time: the common case (q is not
+             * used in a dwell) */
+            ex->nrt--;
+            ex->q += ex->qstep;
         } else {
-            dt = (uint32_t)ex->tick_us * ex->rate + ex->rate_rem;
-            ex->rate_rem = (uint16_t)(dt % EXEC_RATE_ONE);
-            dt /= EXEC_RATE_ONE;
+            tick_slow(ex, s);
         }
-        ex->t += dt;
-        switch (ex->state) {
-        case EX_MOVE:
-            if (ex->t >= ex->seg.t_total) {
-                ex->state = EX_IDLE;
-                ex->held = 0;
-                note_event(ex, EXEC_EV_MOVE_DONE);
-            }
-            seg_point(&ex->seg, ex->t, &ex->phi, &ex->beta);
-            break;
-        case EX_APPROACH:
-            if (ex->t >= ex->seg.t_total + ex->seg_hold_us) {
-                /* the plan's t = 0, at this tick, at the loading pose */
-                ex->phi = ex->load_phi;
-                ex->beta = ex->load_beta;
-                ex->state = EX_RUN;
-                ex->step = 0;
-                load_step(ex);
-                note_event(ex, EXEC_EV_RUN_START);
-            } else {
-                seg_point(&ex->seg, ex->t, &ex->phi, &ex->beta);
-            }
-            break;
-        case EX_RUN:
-            if (advance_run(ex, s))
-                seg_point(&ex->seg, ex->t, &ex->phi, &ex->beta);
-            break;
-        default:
-            ex->state = EX_IDLE;
-            break;
+        if (ex->phase < EXEC_PH_DWELL) {
+            /* both pulses from q: three 16 x 16 products, no clamp (they
+             * lie between the move's end pulses, which prepare_pulses
+             * clamped) */
+            uint16_t x = (uint16_t)(ex->q >> 16);
+            uint8_t flip = ex->flip;
+            if (ex->neg)
+                x = (uint16_t)~x; /* 1 - q: the ramp left */
+            if (ex->sq)
+                x = (uint16_t)(((uint32_t)x * x) >> 16);
+            ex->pulse[0] = shr3((uint16_t)((ex->base[0] + (uint32_t)ex->coef[0] * ((flip & 1u) ? (uint16_t)~x : x)) >> 16));
+            ex->pulse[1] = shr3((uint16_t)((ex->base[1] + (uint32_t)ex->coef[1] * ((flip & 2u) ? (uint16_t)~x : x)) >> 16));
         }
-        if (ex->state == EX_IDLE)
-            ex->rate = rate_target(ex);
-        ex->pose_known = 1;
-        compute_pulses(ex, s);
     }
-    hal_pwm_write(HAL_PWM_LEFT, ex->pulse[HAL_PWM_LEFT]);
-    hal_pwm_write(HAL_PWM_RIGHT, ex->pulse[HAL_PWM_RIGHT]);
+    /* the HAL keeps a pulse: write what changed */
+    if (ex->pulse[HAL_PWM_LEFT] != ex->out[HAL_PWM_LEFT])
+        hal_pwm_write(HAL_PWM_LEFT, ex->out[HAL_PWM_LEFT] = ex->pulse[HAL_PWM_LEFT]);
+    if (ex->pulse[HAL_PWM_RIGHT] != ex->out[HAL_PWM_RIGHT])
+        hal_pwm_write(HAL_PWM_RIGHT, ex->out[HAL_PWM_RIGHT] = ex->pulse[HAL_PWM_RIGHT]);
 }
