@@ -29,6 +29,63 @@ def nonnegative_number(text: str) -> float:
     return x
 
 
+def add_calibration_options(c) -> None:
+    """The options of the calibrated model (docs/calibration.md)."""
+    from plancc.cli_verify import _int_type, _range_type
+
+    g = c.add_argument_group("calibrated model (docs/calibration.md)")
+    g.add_argument("--mu-range", type=_range_type(), default=None, metavar="LO..HI",
+                   help="friction the machine may have (default: tan(calib error) rounded up "
+                        "to 0.05 .. mu_max, e.g. 0.1..0.2)")
+    g.add_argument("--restitution-range", type=_range_type(1.0), default=(0.0, 0.3), metavar="LO..HI",
+                   help="restitution the machine may have (default: 0..0.3)")
+    g.add_argument("--calib-error", type=nonnegative_number, default=5.0, metavar="DEG",
+                   help="each servo's constant angle error, up to +-DEG (default: 5)")
+    g.add_argument("--calib-trials", type=_int_type(1, 100000, "--calib-trials"), default=None, metavar="N",
+                   help="simulated tilts per sampled opening (default: 12)")
+    g.add_argument("--calib-step", type=nonnegative_number, default=None, metavar="DEG",
+                   help="finest spacing of the sampled openings (default: 1)")
+    g.add_argument("--calib-coarse", type=nonnegative_number, default=None, metavar="DEG",
+                   help="first grid of openings, refined near changes (default: 4)")
+    g.add_argument("--calib-seed", type=int, default=0, metavar="S", help="seed of the calibration trials")
+    g.add_argument("--jobs", type=_int_type(1, 1024, "--jobs"), default=None, metavar="J",
+                   help="processes for the calibration (default: one per core)")
+    g.add_argument("--no-cache", action="store_true",
+                   help="rebuild the calibration even if a cached one fits (and do not store it)")
+
+
+def default_mu_floor(calib_error_deg: float, mu_max: float) -> float:
+    """The default lowest friction of the calibration: tan of the servo error
+    rounded up to 0.05 (below it a part slides off a palm that should be level,
+    whatever the plan does; docs/calibration.md "Limits"), at least 0.02 (a
+    frictionless part never comes to rest), at most mu_max."""
+    t = math.tan(math.radians(calib_error_deg))
+    return min(mu_max, max(0.02, math.ceil(t / 0.05 - 1e-9) * 0.05))
+
+
+def uncertainty_of(args, mu_max: float):
+    """The calibration's Uncertainty from the command line."""
+    from dataclasses import replace
+
+    from plancc.calibration import Uncertainty
+
+    u = Uncertainty(mu=args.mu_range or (default_mu_floor(args.calib_error, mu_max), mu_max),
+                    restitution=args.restitution_range, calib_error_deg=args.calib_error,
+                    seed=args.calib_seed)
+    if args.calib_trials is not None:
+        u = replace(u, trials=args.calib_trials)
+    if args.calib_step is not None:
+        u = replace(u, fine_deg=args.calib_step)
+    if args.calib_coarse is not None:
+        u = replace(u, coarse_deg=args.calib_coarse)
+    elif u.coarse_deg < u.fine_deg:
+        u = replace(u, coarse_deg=u.fine_deg)
+    why = u.problem()
+    if why:
+        raise ArgumentError("plancc", "calibration options", why)
+    return u
+
+
 def add_compile_parser(sub) -> argparse.ArgumentParser:
     c = sub.add_parser("compile", help="compile a plan (also: plancc PART.json -o plan.bin)",
                        description="Compile a plan that takes the part to its goal state.")
@@ -42,13 +99,16 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
     c.add_argument("--restitution", type=nonnegative_number, default=None,
                    help="coefficient of restitution for the speed limits (default: the part's, else 0.1)")
     c.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
-    c.add_argument("--model", choices=("robust", "thesis"), default="robust",
-                   help="'robust' (default) or the thesis' purely geometric model")
+    c.add_argument("--model", choices=("calibrated", "robust", "thesis"), default="calibrated",
+                   help="'calibrated' (default): transitions measured in the simulated rig; "
+                        "'robust': the quasistatic geometric model with safety margins; "
+                        "'thesis': the thesis' purely geometric model")
     c.add_argument("--modulo-symmetry", action="store_true",
                    help="for a symmetric part, accept any state that looks the same as the goal")
     c.add_argument("--all-goals", action="store_true", help="plan for every goal and report each")
     c.add_argument("--report", metavar="REPORT.json", default=None, help="with --all-goals: write the JSON report here")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_calibration_options(c)
     c.set_defaults(run=run_compile)
     return c
 
@@ -65,9 +125,18 @@ def _planner(args):
         e = part.restitution if part.restitution is not None else 0.1
     if e > 1:
         raise ArgumentError("plancc", "--restitution", f"must lie in [0, 1]: {e}")
-    opts = PlanOptions.thesis() if args.model == "thesis" else PlanOptions()
+    opts = PlanOptions.thesis() if args.model == "thesis" else PlanOptions(model=args.model)
     opts = replace(opts, modulo_symmetry=args.modulo_symmetry)
-    return part, Planner(part.geometry, rig, mu_max, e, opts)
+    if args.model != "calibrated":
+        return part, Planner(part.geometry, rig, mu_max, e, opts)
+    from plancc.calibration import cached_table, stderr_progress
+
+    unc = uncertainty_of(args, mu_max)
+    base = Planner(part.geometry, rig, mu_max, e, PlanOptions(modulo_symmetry=args.modulo_symmetry))
+    table, _ = cached_table(part.geometry, rig, base.rests, unc, jobs=args.jobs,
+                            progress=stderr_progress(f"{part.name}: calibrating"),
+                            use_cache=not args.no_cache)
+    return part, Planner(part.geometry, rig, mu_max, e, opts, _share=base, calibration=table)
 
 
 def _state(part, text, what):
@@ -107,9 +176,31 @@ def result_json(part, planner, res) -> dict:
             "omega_centrifugal": round(s.omega_centrifugal, 4),
             "before": [x.as_json(names) for x in sorted(s.before)],
             "after": [x.as_json(names) for x in sorted(s.after)],
+            **calibrated_outcomes(planner, s, names),
         } for s in res.steps],
     })
     return d
+
+
+def calibrated_outcomes(planner, step, names) -> dict:
+    """With the calibrated model: per moving state, the outcome shares seen in
+    the calibration at the step's opening (outcome: 'EDGE:PALM' by name or a
+    failure kind)."""
+    table = planner.calibration
+    if table is None:
+        return {}
+    from plancc.calibration import key_state
+    from plancc.homing import start_palm
+
+    w = step.window
+    out = {}
+    for s in sorted(step.before):
+        if s.palm != start_palm(w.direction):
+            continue
+        freqs = table.outcome_frequencies(s, w.direction, w.phi)
+        out[s.label(names)] = {(key_state(k).label(names) if key_state(k) else k): round(v, 4)
+                               for k, v in freqs.items()}
+    return {"calibrated_outcomes": out}
 
 
 def _summary_line(part, res) -> str:

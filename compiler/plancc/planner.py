@@ -10,6 +10,9 @@ Two planning models:
   away from friction-shifted breakpoints and below the hinge-notch limit,
   and tilts whose impact-energy bound has no solution avoided
   (docs/planning.md says why each choice).
+- "calibrated": the transitions measured in the simulated rig over the
+  declared uncertainty (plancc.calibration, docs/calibration.md); phi in the
+  middle of each run of openings that act the same, certain or not.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from plancc.symmetry import rotational_symmetries
 from plancc.trajectory import duration
 from plancc.transitions import Motion, theorem16_motions
 
-MODEL_TRANSITIONS = {"robust": "quasistatic", "thesis": "lemma9"}
+MODEL_TRANSITIONS = {"robust": "quasistatic", "thesis": "lemma9", "calibrated": "quasistatic"}
 MAX_PLAN_MOTIONS = 25  # a plan of 25 motions needs at most 50 steps of 52
 
 
@@ -207,12 +210,15 @@ class Planner:
 
     def __init__(self, geom: PartGeometry, rig: Rig, mu_max: float, restitution: float,
                  opts: PlanOptions | None = None, rule: FrictionRule | None = None,
-                 _share: "Planner | None" = None):
+                 _share: "Planner | None" = None, calibration=None):
         self.geom = geom
         self.rig = rig
         self.mu_max = mu_max
         self.e = restitution
         self.opts = opts or PlanOptions()
+        if (self.opts.model == "calibrated") != (calibration is not None):
+            raise ValueError("the calibrated model needs a calibration table, and only it uses one")
+        self.calibration = calibration
         self.rule = rule or thesis_friction_rule(geom, mu_max)
         # a planner for the same part and rig shares its tilt caches (they do not
         # depend on friction or on the planning options)
@@ -225,7 +231,7 @@ class Planner:
         self.rests = self.analysis.rest_states
         self.motions = self._motions()
         lo, _ = rig.tilt_phi_range()
-        choose = middle_opening if self.opts.model == "thesis" else robust_chooser(self.opts, lo)
+        choose = middle_opening if self.opts.model in ("thesis", "calibrated") else robust_chooser(self.opts, lo)
         self.search = SetSearch(self.rests, self.motions, choose, lo)
 
     # the frictionless destination of each state in each Theorem-16 interval
@@ -237,6 +243,10 @@ class Planner:
         return out
 
     def _motions(self) -> list[Motion]:
+        if self.opts.model == "calibrated":
+            from plancc.calibration import calibrated_motions
+
+            return calibrated_motions(self.calibration, self.rests)
         motions = theorem16_motions(self.analysis.transitions, self.rig)
         if self.opts.model == "thesis":
             return motions
@@ -300,7 +310,14 @@ class Planner:
             tg = tilt_geometry(self.geom, self.shadows, s, w.phi)
             omega_c = min(omega_c, centrifugal_limit(tg, self.geom, w.phi, self.rig, self.mu_max,
                                                      self.e, self.opts.min_speed, self._cf_cache))
-        omega = max(self.opts.min_speed, min(self.rig.omega_max, omega_i, omega_c))
+        top = self.rig.omega_max
+        if self.calibration is not None:
+            # the calibration saw what this tilt does at its own speed: not faster,
+            # and an impact bound of 0 ("unsafe") is overruled by what it saw
+            top = min(top, self.calibration.uncertainty.omega)
+            if omega_i <= 0.0:
+                omega_i = top
+        omega = max(self.opts.min_speed, min(top, omega_i, omega_c))
         return StepInfo(w, st.before, st.after, omega, omega_i, omega_c)
 
     def _build_plan(self, res: GoalResult, start: State | None) -> Plan:
@@ -350,7 +367,8 @@ class Planner:
         cache = self.__dict__.setdefault("_variants", {})
         if key not in cache:
             if key == "frictionless":
-                cache[key] = Planner(self.geom, self.rig, 0.0, self.e, self.opts, _share=self)
+                cache[key] = Planner(self.geom, self.rig, 0.0, self.e, self.opts, _share=self,
+                                     calibration=self.calibration)
             elif key == "thesis":
                 cache[key] = Planner(self.geom, self.rig, self.mu_max, self.e,
                                      replace(PlanOptions.thesis(), modulo_symmetry=self.opts.modulo_symmetry),
@@ -361,7 +379,8 @@ class Planner:
                 def rule(x, s=key, base=base):
                     return frozenset([x]) if x == s else base(x)
 
-                cache[key] = Planner(self.geom, self.rig, self.mu_max, self.e, self.opts, rule, _share=self)
+                cache[key] = Planner(self.geom, self.rig, self.mu_max, self.e, self.opts, rule, _share=self,
+                                     calibration=self.calibration)
         return cache[key]
 
     def explain(self, goal: State, start: State | None, steps) -> str:
@@ -378,6 +397,13 @@ class Planner:
                         f"modulo its rotation group (--modulo-symmetry gives that plan)")
             return (f"symmetry: the part looks the same turned by {360 // len(orbit)} deg, and even "
                     f"modulo its rotation group no plan reaches the goal")
+        if self.opts.model == "calibrated":
+            thesis = self._variant("thesis").search.search(starts, frozenset([goal])) is not None
+            return ("no plan on the calibrated transitions: in the simulated rig no sequence of "
+                    "tilts brings every start state there over the declared uncertainty "
+                    f"({100 * self.calibration.certain_share():.0f} % of the calibrated openings are "
+                    "certain); the thesis' model " + ("has a plan (--model thesis)" if thesis else
+                                                       "has none either"))
         if len(self.rule(goal)) > 1:
             rolls = ", ".join(s.label(names) for s in sorted(self.rule(goal)) if s != goal)
             return (f"friction: the goal itself is frictionally unstable at mu_max {self.mu_max:g} "

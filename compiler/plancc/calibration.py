@@ -1,0 +1,461 @@
+"""Physics-calibrated tilt transitions (issue 7; docs/calibration.md).
+
+The geometric model says which transitions are possible; which cone opening
+inside an interval survives real dynamics is measured here, in the simulated
+rig (plancc.sim). For every rest state and the tilt that starts on its palm,
+the opening phi is sampled on a grid; at each sampled opening a batch of
+trials runs the squeeze that brings the cone to phi followed by the tilt,
+over the declared uncertainty (friction, restitution, servo error, start
+position along the palm). The outcomes are counted per opening.
+
+Sampling is adaptive: a coarse grid first, then the opening half-way between
+two sampled neighbours whose results differ (or are uncertain), until such
+neighbours are one fine step apart. An opening between two sampled ones with
+the same result takes that result.
+
+A cell is *certain* when one state has at least CERTAIN of its trials; else
+*uncertain*, with the set of everything seen. A failure (fell off, jammed,
+still moving) among the outcomes makes the cell unusable for that state.
+`calibrated_motions` turns the table into the Theorem-16-style motions the
+plan search (plancc.homing.SetSearch) runs on.
+
+The trial parameters of a cell depend only on the seed, the state, the tilt
+direction and the cell's opening (a Latin hypercube over the uncertainty),
+so a table does not depend on the order of the work or on the number of
+processes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from typing import Callable, Iterable
+
+import numpy as np
+
+from plancc.planfile import Plan, Step as PlanStep, canonical_description
+from plancc.regions import beta_max
+from plancc.rig import Rig
+from plancc.states import CCW, CW, LEFT, RIGHT, State, tilt_direction_from
+from plancc.transitions import Motion
+
+CERTAIN = 0.995          # share of one outcome that makes a cell certain
+FORMAT = 1               # of the cache files; bump when the table's meaning changes
+FAILURES = ("fell_off", "jammed", "moving", "no_fit")  # no_fit: the part cannot sit there
+SAMPLE_RATE_HZ = 100.0   # the commanded trajectory handed to the simulator
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """What the user declares the real machine may do, and how finely to sample.
+
+    mu, restitution: ranges (lo, hi) sampled uniformly; calib_error_deg: each
+    servo's constant error, uniform in +-this; start_pos: where the part sits
+    on its palm before the squeeze (0 = at the hinge, 1 = at the free end; in
+    a plan the part arrives near the hinge, rolling over its corner, and a
+    part dropped into the loading V slides there); trials: per sampled opening;
+    coarse_deg / fine_deg: the first grid and the finest spacing; omega: the
+    palm speed of the calibration tilts (rad/s); squeeze_deg: how much wider
+    the cone is before the squeeze that brings it to phi.
+    """
+
+    mu: tuple[float, float] = (0.02, 0.2)
+    restitution: tuple[float, float] = (0.0, 0.3)
+    calib_error_deg: float = 5.0
+    start_pos: tuple[float, float] = (0.0, 0.25)
+    trials: int = 12
+    coarse_deg: float = 4.0
+    fine_deg: float = 1.0
+    omega: float = 0.5
+    accel: float = 1.0
+    squeeze_deg: float = 20.0
+    dwell: float = 0.5
+    seed: int = 0
+
+    def problem(self) -> str | None:
+        """Why this uncertainty cannot be used, or None."""
+        for name, (lo, hi) in (("mu", self.mu), ("restitution", self.restitution)):
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
+                return f"{name} range must be finite with 0 <= lo <= hi, not {lo}..{hi}"
+        if self.restitution[1] > 1:
+            return f"restitution must lie in [0, 1], not up to {self.restitution[1]}"
+        if not 0 <= self.start_pos[0] <= self.start_pos[1] <= 1:
+            return f"start position range must lie in 0..1, not {self.start_pos[0]}..{self.start_pos[1]}"
+        if not 0 <= self.calib_error_deg < 45:
+            return f"servo error must lie in [0, 45) deg, not {self.calib_error_deg}"
+        if self.trials < 1:
+            return f"trials per opening must be >= 1, not {self.trials}"
+        if not (0 < self.fine_deg <= self.coarse_deg):
+            return f"need 0 < fine step <= coarse step, not {self.fine_deg} and {self.coarse_deg}"
+        if not (self.omega > 0 and self.accel > 0):
+            return "calibration speed and acceleration must be > 0"
+        return None
+
+    def as_json(self) -> dict:
+        d = asdict(self)
+        d["mu"], d["restitution"] = list(self.mu), list(self.restitution)
+        d["start_pos"] = list(self.start_pos)
+        return d
+
+
+# ------------------------------------------------------------------ trials
+
+def cell_seed(seed: int, state: State, direction: str, phi_index: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence([int(seed), 7919, state.edge, 0 if state.palm == LEFT else 1,
+                                   0 if direction == CW else 1, int(phi_index)])
+
+
+def trial_physics(unc: Uncertainty, state: State, direction: str, phi_index: int):
+    """The trials of one cell: a Latin hypercube over (mu, e, servo errors,
+    start position), each dimension cut into `trials` strata."""
+    from plancc.sim import Physics
+
+    k = unc.trials
+    rng = np.random.default_rng(cell_seed(unc.seed, state, direction, phi_index))
+    u = (np.stack([rng.permutation(k) for _ in range(5)], axis=1) + rng.random((k, 5))) / k
+    mu = unc.mu[0] + u[:, 0] * (unc.mu[1] - unc.mu[0])
+    e = unc.restitution[0] + u[:, 1] * (unc.restitution[1] - unc.restitution[0])
+    err = math.radians(unc.calib_error_deg) * (2.0 * u[:, 2:4] - 1.0)
+    pos = unc.start_pos[0] + u[:, 4] * (unc.start_pos[1] - unc.start_pos[0])
+    return [Physics(mu=float(mu[i]), restitution=float(e[i]),
+                    calib_error=(float(err[i, 0]), float(err[i, 1])), start_pos=float(pos[i]),
+                    seed=int(unc.seed))
+            for i in range(k)]
+
+
+def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig) -> Plan:
+    """The commanded motion of one calibration trial: the start palm level at a
+    cone squeeze_deg wider, the squeeze to phi holding that palm, the tilt."""
+    on_left = state.palm == LEFT
+    lo, hi = rig.tilt_phi_range()
+    phi0 = min(phi + math.radians(unc.squeeze_deg), math.pi - 1e-3)
+    phi0 = max(phi0, phi)
+
+    def level(p):
+        return beta_max(p) if on_left else -beta_max(p)
+
+    steps = []
+    if phi0 - phi > 1e-6:
+        steps.append(PlanStep("SQUEEZE_HOLD_LEFT" if on_left else "SQUEEZE_HOLD_RIGHT", phi,
+                              level(phi), unc.omega, 0.1))
+    steps.append(PlanStep("TILT_CW" if on_left else "TILT_CCW", phi, -level(phi), unc.omega, unc.dwell))
+    return Plan(steps=tuple(steps), load_phi=phi0, load_beta=level(phi0), accel=unc.accel,
+                start=state, goal=state, edge_count=1, mu_max=unc.mu[1], restitution=unc.restitution[1],
+                fingerprint=0, margin_min_deg=0.0)
+
+
+def outcome_key(outcome) -> str:
+    """'EDGE:PALM' (edge index) for a rest, else the failure kind."""
+    if outcome.kind == "rest":
+        return f"{outcome.state.edge}:{outcome.state.palm}"
+    return outcome.kind
+
+
+def key_state(key: str) -> State | None:
+    if key in FAILURES:
+        return None
+    e, p = key.split(":")
+    return State(int(e), p)
+
+
+# worker globals (set by the pool initializer, or directly in-process)
+_W: dict = {}
+
+
+def _init_worker(geom, rig, unc, simulate):
+    _W.update(geom=geom, rig=rig, unc=unc, simulate=simulate)
+
+
+def _run_cell(task) -> tuple:
+    state, direction, j, phi = task
+    from plancc.trajectory import sample
+
+    geom, rig, unc, simulate = _W["geom"], _W["rig"], _W["unc"], _W["simulate"]
+    rows = sample(trial_plan(phi, state, unc, rig), SAMPLE_RATE_HZ)
+    counts: dict[str, int] = {}
+    for phys in trial_physics(unc, state, direction, j):
+        try:
+            k = outcome_key(simulate(geom, rig, rows, state, phys))
+        except ValueError:  # the start pose does not fit on the palm (plancc.sim.placement)
+            k = "no_fit"
+        counts[k] = counts.get(k, 0) + 1
+    return state, direction, j, counts
+
+
+# ------------------------------------------------------------------ the table
+
+@dataclass
+class Cell:
+    phi: float
+    counts: dict
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+    def action(self) -> frozenset | None:
+        """The outcome set this cell allows the state: one state when certain,
+        every state seen when uncertain, None when a failure was seen."""
+        top, n = max(self.counts.items(), key=lambda kv: (kv[1], kv[0]))
+        if top not in FAILURES and n >= CERTAIN * self.total:
+            return frozenset([key_state(top)])
+        if any(k in FAILURES for k in self.counts):
+            return None
+        return frozenset(key_state(k) for k in self.counts)
+
+    def certain(self) -> bool:
+        a = self.action()
+        return a is not None and len(a) == 1 and max(self.counts.values()) >= CERTAIN * self.total
+
+
+@dataclass
+class CalibrationTable:
+    """Sampled cells per (state, direction), on a grid phi_j = phi_lo + j * step."""
+
+    phi_lo: float
+    step: float
+    count: int                      # grid points j = 0 .. count-1
+    uncertainty: Uncertainty
+    cells: dict = field(default_factory=dict)   # (State, direction) -> {j: Cell}
+    simulations: int = 0
+
+    def phi(self, j: int) -> float:
+        return self.phi_lo + j * self.step
+
+    def cell_at(self, state: State, direction: str, j: int) -> Cell | None:
+        """The sampled cell that grid point j takes its result from (itself, or
+        the nearer of two sampled neighbours with the same action)."""
+        got = self.cells.get((state, direction), {})
+        if j in got:
+            return got[j]
+        below = [i for i in got if i < j]
+        above = [i for i in got if i > j]
+        if not below or not above:
+            return None
+        a, b = got[max(below)], got[min(above)]
+        return a if j - max(below) <= min(above) - j else b
+
+    def action(self, state: State, direction: str, j: int) -> frozenset | None:
+        c = self.cell_at(state, direction, j)
+        return None if c is None else c.action()
+
+    def outcome_frequencies(self, state: State, direction: str, phi: float) -> dict:
+        """Outcome -> share of trials at the grid point nearest phi."""
+        j = int(round((phi - self.phi_lo) / self.step))
+        c = self.cell_at(state, direction, min(max(j, 0), self.count - 1))
+        if c is None:
+            return {}
+        return {k: v / c.total for k, v in sorted(c.counts.items())}
+
+    def certain_share(self) -> float:
+        """Share of grid points (all states) whose result is certain."""
+        n = ok = 0
+        for (s, d) in self.cells:
+            for j in range(self.count):
+                c = self.cell_at(s, d, j)
+                n += 1
+                ok += bool(c is not None and c.certain())
+        return ok / n if n else 0.0
+
+    # --- serialisation
+    def as_json(self) -> dict:
+        return {
+            "format": FORMAT, "phi_lo": self.phi_lo, "step": self.step, "count": self.count,
+            "uncertainty": self.uncertainty.as_json(), "simulations": self.simulations,
+            "cells": [{"edge": s.edge, "palm": s.palm, "direction": d,
+                       "samples": {str(j): c.counts for j, c in sorted(cs.items())}}
+                      for (s, d), cs in sorted(self.cells.items())],
+        }
+
+    @staticmethod
+    def from_json(doc: dict) -> "CalibrationTable":
+        if doc.get("format") != FORMAT:
+            raise ValueError(f"calibration format {doc.get('format')!r}, expected {FORMAT}")
+        u = dict(doc["uncertainty"])
+        u["mu"], u["restitution"] = tuple(u["mu"]), tuple(u["restitution"])
+        u["start_pos"] = tuple(u["start_pos"])
+        t = CalibrationTable(float(doc["phi_lo"]), float(doc["step"]), int(doc["count"]),
+                             Uncertainty(**u), simulations=int(doc.get("simulations", 0)))
+        for row in doc["cells"]:
+            s = State(int(row["edge"]), row["palm"])
+            if s.palm not in (LEFT, RIGHT) or row["direction"] not in (CW, CCW):
+                raise ValueError(f"bad cell row {row!r}")
+            t.cells[(s, row["direction"])] = {
+                int(j): Cell(t.phi(int(j)), {str(k): int(v) for k, v in counts.items()})
+                for j, counts in row["samples"].items()}
+        return t
+
+
+def grid(rig: Rig, unc: Uncertainty) -> tuple[float, float, int]:
+    """(phi_lo, step, count): fine-step grid over the rig's tilt openings,
+    ending a fine step short of pi (a tilt at pi does not move)."""
+    lo, hi = rig.tilt_phi_range()
+    step = math.radians(unc.fine_deg)
+    count = int(math.floor((hi - step - lo) / step + 1e-9)) + 1
+    return lo, step, max(count, 1)
+
+
+def _signature(cell: Cell):
+    a = cell.action()
+    return ("x",) if a is None else (tuple(sorted(a)), cell.certain())
+
+
+def _to_refine(cells: dict) -> list[int]:
+    """Grid points half-way between sampled neighbours whose results differ
+    or are uncertain."""
+    js = sorted(cells)
+    out = []
+    for a, b in zip(js, js[1:]):
+        if b - a > 1 and (_signature(cells[a]) != _signature(cells[b]) or not cells[a].certain()):
+            out.append((a + b) // 2)
+    return out
+
+
+Progress = Callable[[int, int], None]
+
+
+def stderr_progress(label: str = "calibrating") -> Progress:
+    """A one-line progress report on stderr (only when it is a terminal)."""
+    tty = sys.stderr.isatty()
+
+    def report(done: int, total: int) -> None:
+        if tty:
+            end = "\n" if done >= total else ""
+            sys.stderr.write(f"\r{label}: {done}/{total} openings simulated{end}")
+            sys.stderr.flush()
+
+    return report
+
+
+def build_table(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, *,
+                simulate: Callable | None = None, jobs: int | None = None,
+                progress: Progress | None = None) -> CalibrationTable:
+    """Calibrate every rest state's tilt (adaptive sampling, see the module text)."""
+    if simulate is None:
+        from plancc.sim import simulate
+    why = unc.problem()
+    if why:
+        raise ValueError(why)
+    lo, step, count = grid(rig, unc)
+    table = CalibrationTable(lo, step, count, unc)
+    ratio = max(1, int(round(unc.coarse_deg / unc.fine_deg)))
+    first = sorted(set(range(0, count, ratio)) | {count - 1})
+    todo = []
+    for s in sorted(rests):
+        d = tilt_direction_from(s.palm)
+        table.cells[(s, d)] = {}
+        todo += [(s, d, j, table.phi(j)) for j in first]
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    pool = ProcessPoolExecutor(jobs, initializer=_init_worker,
+                               initargs=(geom, rig, unc, simulate)) if jobs > 1 else None
+    if pool is None:
+        _init_worker(geom, rig, unc, simulate)
+    done = 0
+    try:
+        while todo:
+            total = done + len(todo)
+            results = pool.map(_run_cell, todo, chunksize=1) if pool else map(_run_cell, todo)
+            for s, d, j, counts in results:
+                table.cells[(s, d)][j] = Cell(table.phi(j), counts)
+                done += 1
+                table.simulations += sum(counts.values())
+                if progress:
+                    progress(done, total)
+            todo = [(s, d, j, table.phi(j)) for (s, d), cells in sorted(table.cells.items())
+                    for j in _to_refine(cells)]
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    return table
+
+
+# ------------------------------------------------------------------ cache
+
+def cache_dir() -> str:
+    base = os.environ.get("PLANCC_CACHE_DIR")
+    if base:
+        return base
+    xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(xdg, "plancc")
+
+
+def cache_key(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty) -> str:
+    """Fingerprint of everything the table depends on."""
+    try:
+        import pymunk
+        engine = f"pymunk {pymunk.version}"
+    except ImportError:  # pragma: no cover - the simulator needs it anyway
+        engine = "none"
+    from plancc import sim
+
+    text = json.dumps({
+        "format": FORMAT, "part_rig": canonical_description(geom, rig),
+        "rests": [[s.edge, s.palm] for s in sorted(rests)], "uncertainty": unc.as_json(),
+        "engine": engine, "sim": getattr(sim, "MODEL_VERSION", 0),
+    }, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = None,
+                 progress: Progress | None = None, use_cache: bool = True,
+                 simulate: Callable | None = None) -> tuple[CalibrationTable, bool]:
+    """(table, from_cache): the cached table for these inputs, else build and store it.
+
+    A cache file that cannot be read is rebuilt (and overwritten), never trusted.
+    """
+    rests = sorted(rests)
+    path = os.path.join(cache_dir(), f"calib-{cache_key(geom, rig, rests, unc)}.json")
+    if use_cache and os.path.exists(path):
+        try:
+            with open(path, encoding="utf-8") as f:
+                return CalibrationTable.from_json(json.load(f)), True
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            sys.stderr.write(f"plancc: {path}: unreadable calibration cache ({exc}); rebuilding\n")
+    table = build_table(geom, rig, rests, unc, simulate=simulate, jobs=jobs, progress=progress)
+    if use_cache:
+        try:
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            tmp = f"{path}.{os.getpid()}.tmp"
+            with open(tmp, "w", encoding="utf-8") as f:
+                json.dump(table.as_json(), f)
+            os.replace(tmp, path)
+        except OSError as exc:
+            sys.stderr.write(f"plancc: {path}: cannot store the calibration ({exc}); continuing\n")
+    return table, False
+
+
+# ------------------------------------------------------------------ motions
+
+def calibrated_motions(table: CalibrationTable, rests: Iterable[State]) -> list[Motion]:
+    """Motions for plancc.homing.SetSearch: per direction, the grid point j
+    stands for openings (phi_j - step/2, phi_j + step/2); consecutive points
+    with the same action on every state are one motion. A state missing from a
+    motion's action cannot make it (a failure was seen there)."""
+    rests = sorted(rests)
+    motions = []
+    for d in (CW, CCW):
+        states = [s for s in rests if tilt_direction_from(s.palm) == d and (s, d) in table.cells]
+        if not states:
+            continue
+        prev = None
+        start_j = 0
+        for j in range(table.count + 1):
+            act = None
+            if j < table.count:
+                act = {}
+                for s in states:
+                    a = table.action(s, d, j)
+                    if a is not None:
+                        act[s] = a
+            if j == table.count or act != prev:
+                if prev:
+                    lo = max(table.phi(start_j) - table.step / 2, table.phi_lo)
+                    hi = min(table.phi(j - 1) + table.step / 2, math.pi)
+                    motions.append(Motion(d, lo, hi, prev))
+                prev, start_j = act, j
+    return motions

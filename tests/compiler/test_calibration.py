@@ -1,0 +1,322 @@
+"""The physics-calibrated transition table (compiler/plancc/calibration.py).
+
+Most tests run the table machinery on a small stand-in simulator with known
+outcomes (so refinement, determinism, certainty and the plan search on the
+table can be checked exactly); one runs the real simulated rig on the
+rectangle with a coarse setting."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import NamedTuple
+
+import pytest
+
+from plancc import calibration as cal
+from plancc.partfile import load_part
+from plancc.planner import Planner, PlanOptions
+from plancc.rig import THESIS_RIG
+from plancc.states import CW, LEFT, RIGHT, State, other_palm, tilt_direction_from
+
+ROOT = Path(__file__).resolve().parents[2]
+HOUSE = load_part(ROOT / "parts/house.json")
+RIG = THESIS_RIG.in_units(HOUSE.units)
+
+
+class FakeOutcome(NamedTuple):
+    kind: str
+    state: State | None
+    t_end: float = 0.0
+    trace: object = None
+
+
+B1 = math.radians(90.5)     # the destination changes here (between grid points)
+B2 = math.radians(120.0)    # around here the outcome depends on friction
+
+
+def fake_simulate(geom, rig, rows, start, physics, **kw):
+    """Destination edge +1 below B1 and +2 above, on the other palm; within
+    2 deg + 10 deg * mu of B2 the part 'keeps moving'; at high mu below 60 deg
+    it may stay where it was (an uncertain, failure-free cell)."""
+    phi = float(rows[-1, 1])
+    if abs(phi - B2) < math.radians(2.0 + 10.0 * physics.mu):
+        return FakeOutcome("moving", None)
+    if phi < math.radians(60.0) and physics.mu > 0.15:
+        return FakeOutcome("rest", start)
+    step = 1 if phi < B1 else 2
+    return FakeOutcome("rest", State((start.edge + step) % geom.n, other_palm(start.palm)))
+
+
+_TILTERS: dict = {}
+
+
+def geometric_simulate(geom, rig, rows, start, physics, **kw):
+    """The frictionless quasistatic tilt outcome (plancc.tilting), except within
+    3 deg + 20 deg * mu above each of the state's breakpoints, where friction
+    may hold the part ('moving' stands for that failure)."""
+    from plancc.tilting import Tilter
+
+    t = _TILTERS.setdefault(id(geom), Tilter(geom))
+    phi = float(rows[-1, 1])
+    res = t.outcome(start, phi)
+    near = t.outcome(start, phi - math.radians(3.0 + 20.0 * physics.mu))
+    if near.state != res.state:
+        return FakeOutcome("moving", None)
+    return FakeOutcome("rest", res.state)
+
+
+def small_unc(**kw) -> cal.Uncertainty:
+    base = dict(trials=6, coarse_deg=8.0, fine_deg=1.0, mu=(0.02, 0.2))
+    base.update(kw)
+    return cal.Uncertainty(**base)
+
+
+REST = [State(0, LEFT), State(2, LEFT), State(1, RIGHT)]
+
+
+@pytest.fixture(scope="module")
+def table():
+    pytest.importorskip("plancc.sim")
+    return cal.build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=fake_simulate, jobs=1)
+
+
+def test_cell_action_certain_uncertain_failure():
+    a, b = "1:right", "2:right"
+    assert cal.Cell(1.0, {a: 200}).action() == {State(1, RIGHT)}
+    assert cal.Cell(1.0, {a: 200}).certain()
+    # 199 of 200 is 99.5 %: certain; 198 of 200 is not
+    assert cal.Cell(1.0, {a: 199, b: 1}).action() == {State(1, RIGHT)}
+    assert cal.Cell(1.0, {a: 198, b: 2}).action() == {State(1, RIGHT), State(2, RIGHT)}
+    assert not cal.Cell(1.0, {a: 198, b: 2}).certain()
+    assert cal.Cell(1.0, {a: 198, "jammed": 2}).action() is None
+    assert cal.Cell(1.0, {"fell_off": 5}).action() is None
+
+
+def test_uncertainty_problems():
+    assert cal.Uncertainty().problem() is None
+    assert "mu" in cal.Uncertainty(mu=(0.3, 0.1)).problem()
+    assert "restitution" in cal.Uncertainty(restitution=(0.0, 1.5)).problem()
+    assert "trials" in cal.Uncertainty(trials=0).problem()
+    assert "fine" in cal.Uncertainty(fine_deg=5.0, coarse_deg=2.0).problem()
+
+
+def test_trial_physics_is_a_latin_hypercube_and_reproducible():
+    pytest.importorskip("plancc.sim")
+    unc = small_unc(trials=10, calib_error_deg=5.0, mu=(0.0, 1.0))
+    p1 = cal.trial_physics(unc, State(0, LEFT), CW, 17)
+    p2 = cal.trial_physics(unc, State(0, LEFT), CW, 17)
+    assert p1 == p2
+    # one trial in each tenth of the mu range and of the start positions
+    assert sorted(int(p.mu * 10) for p in p1) == list(range(10))
+    assert sorted(int(p.start_pos * 40) for p in p1) == list(range(10))  # in 0..0.25
+    assert all(abs(p.calib_error[0]) <= math.radians(5.0) for p in p1)
+    assert cal.trial_physics(unc, State(0, LEFT), CW, 18) != p1
+    assert cal.trial_physics(replace(unc, seed=1), State(0, LEFT), CW, 17) != p1
+
+
+def test_trial_plan_squeezes_then_tilts_within_the_rig():
+    from plancc.trajectory import palm_extremes
+
+    for s in (State(0, LEFT), State(1, RIGHT)):
+        for deg in (31.0, 90.0, 170.0):
+            plan = cal.trial_plan(math.radians(deg), s, cal.Uncertainty(), RIG)
+            kinds = [st.kind for st in plan.steps]
+            assert kinds[-1] == ("TILT_CW" if s.palm == LEFT else "TILT_CCW")
+            ext = palm_extremes(plan)
+            assert RIG.left_range[0] - 1e-9 <= ext["psi_left"][0] and ext["psi_left"][1] <= math.pi + 1e-9
+            assert -1e-9 <= ext["psi_right"][0] and ext["psi_right"][1] <= RIG.right_range[1] + 1e-9
+            assert all(abs(st.phi - math.radians(deg)) < 1e-12 for st in plan.steps)
+
+
+def test_refinement_finds_the_change_to_a_fine_step(table):
+    s = State(0, LEFT)
+    cells = table.cells[(s, CW)]
+    js = sorted(cells)
+    # where the destination changes, the sampled points end one fine step apart
+    for a, b in zip(js, js[1:]):
+        if cal._signature(cells[a]) != cal._signature(cells[b]):
+            assert b - a == 1
+    below = [j for j in js if table.phi(j) < B1]
+    above = [j for j in js if table.phi(j) > B1]
+    assert table.action(s, CW, max(below)) == {State(1, RIGHT)}
+    assert table.action(s, CW, min(above)) == {State(2, RIGHT)}
+    assert abs(0.5 * (table.phi(max(below)) + table.phi(min(above))) - B1) <= table.step
+    # far from any change the coarse grid was enough
+    coarse = round(8.0 / 1.0)
+    assert len(js) < table.count / 2
+    for j in js:
+        if j % coarse and j != table.count - 1:
+            near_change = min(abs(table.phi(j) - x) for x in (B1, B2)) < math.radians(coarse)
+            assert near_change or table.phi(j) < math.radians(60.0 + coarse), math.degrees(table.phi(j))
+    # the uncertain band (stays or moves on, below 60 deg) is sampled at every fine step
+    assert all(j in cells for j in range(int(round((math.radians(59.0) - table.phi_lo) / table.step))))
+
+
+def test_failures_and_uncertain_cells(table):
+    s = State(0, LEFT)
+    j = int(round((B2 - table.phi_lo) / table.step))
+    assert table.action(s, CW, j) is None          # "moving" seen: unusable
+    freqs = table.outcome_frequencies(s, CW, B2)
+    assert freqs.get("moving", 0.0) > 0.5
+    j50 = int(round((math.radians(50.0) - table.phi_lo) / table.step))
+    a = table.action(s, CW, j50)
+    assert a == {State(0, LEFT), State(1, RIGHT)}  # stays or moves on: uncertain
+    assert 0.0 < table.certain_share() < 1.0
+
+
+def test_table_does_not_depend_on_jobs_and_survives_json(table):
+    t2 = cal.build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=fake_simulate, jobs=2)
+    assert json.dumps(t2.as_json(), sort_keys=True) == json.dumps(table.as_json(), sort_keys=True)
+    back = cal.CalibrationTable.from_json(json.loads(json.dumps(table.as_json())))
+    assert back.as_json() == table.as_json()
+    with pytest.raises(ValueError):
+        cal.CalibrationTable.from_json({**table.as_json(), "format": 99})
+
+
+def test_cache_is_reused_and_a_broken_one_rebuilt(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("plancc.sim")
+    monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path))
+    calls = []
+
+    def counting(*a, **k):
+        calls.append(1)
+        return fake_simulate(*a, **k)
+
+    unc = small_unc(coarse_deg=30.0)
+    t1, hit1 = cal.cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
+    n = len(calls)
+    t2, hit2 = cal.cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
+    assert (hit1, hit2) == (False, True) and len(calls) == n
+    assert t2.as_json() == t1.as_json()
+    files = list(tmp_path.glob("calib-*.json"))
+    assert len(files) == 1
+    files[0].write_text("{not json")
+    t3, hit3 = cal.cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
+    assert not hit3 and len(calls) == 2 * n and t3.as_json() == t1.as_json()
+    assert "unreadable calibration cache" in capsys.readouterr().err
+    # another uncertainty is another table
+    cal.cached_table(HOUSE.geometry, RIG, REST[:1], small_unc(coarse_deg=30.0, seed=3), jobs=1,
+                     simulate=counting)
+    assert len(list(tmp_path.glob("calib-*.json"))) == 2
+
+
+def test_motions_cover_the_grid_and_follow_the_table(table):
+    motions = cal.calibrated_motions(table, REST)
+    for d in ("cw", "ccw"):
+        ms = sorted((m for m in motions if m.direction == d), key=lambda m: m.phi_lo)
+        for a, b in zip(ms, ms[1:]):
+            assert a.phi_hi <= b.phi_lo + 1e-12
+            assert a.action != b.action or b.phi_lo - a.phi_hi > 1e-12
+        for m in ms:
+            for s, outs in m.action.items():
+                assert tilt_direction_from(s.palm) == d
+                for j in range(table.count):
+                    if m.phi_lo < table.phi(j) < m.phi_hi:
+                        assert table.action(s, d, j) == outs
+
+
+def replay(table, plan_steps, starts):
+    """Carry every start state through the table's outcome sets."""
+    cur = set(starts)
+    for info in plan_steps:
+        w = info.window
+        j = int(round((w.phi - table.phi_lo) / table.step))
+        nxt = set()
+        for s in cur:
+            if tilt_direction_from(s.palm) != w.direction:
+                nxt.add(s)
+                continue
+            a = table.action(s, w.direction, j)
+            assert a is not None, (s, w)
+            nxt |= a
+        cur = nxt
+    return cur
+
+
+def test_a_plan_on_the_table_replays_through_it():
+    pytest.importorskip("plancc.sim")
+    geom = HOUSE.geometry
+    p0 = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="robust"))
+    unc = small_unc()
+    table = cal.build_table(geom, RIG, p0.rests, unc, simulate=geometric_simulate, jobs=1)
+    p = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="calibrated"), calibration=table)
+    reached = 0
+    for goal in p.rests:
+        res = p.plan(goal)
+        if not res.reachable:
+            assert "calibrated" in res.reason
+            continue
+        reached += 1
+        assert replay(table, res.steps, p.rests) == {goal}
+        for info in res.steps:
+            assert info.omega <= unc.omega + 1e-12
+    assert reached > 0
+    with pytest.raises(ValueError):
+        Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="calibrated"))
+
+
+# --- the real simulated rig -------------------------------------------------
+
+RECT = ROOT / "parts/rectangle-3x2.json"
+COARSE = ["--calib-trials", "3", "--calib-coarse", "20", "--calib-step", "5", "--calib-error", "2",
+          "--mu-range", "0.15..0.2"]
+
+
+def test_real_calibration_is_deterministic_for_a_seed():
+    pytest.importorskip("plancc.sim")
+    part = load_part(RECT)
+    rig = THESIS_RIG.in_units(part.units)
+    unc = cal.Uncertainty(mu=(0.15, 0.2), trials=2, coarse_deg=30.0, fine_deg=10.0)
+    states = [State(0, LEFT), State(1, RIGHT)]
+    t1 = cal.build_table(part.geometry, rig, states, unc, jobs=1)
+    t2 = cal.build_table(part.geometry, rig, states, unc, jobs=2)
+    assert t1.as_json() == t2.as_json()
+    assert t1.simulations >= 2 * len(states) * 2
+    t3 = cal.build_table(part.geometry, rig, states, replace(unc, seed=5), jobs=2)
+    assert t3.uncertainty.seed == 5   # another seed is another set of trials (outcomes may agree)
+
+
+def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("plancc.sim")
+    from plancc.cli import main
+
+    monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path / "cache"))
+    rep = tmp_path / "goals.json"
+    argv = ["compile", str(RECT), "--model", "calibrated", "--modulo-symmetry", "--all-goals",
+            "--report", str(rep)] + COARSE
+    assert main(argv) == 0
+    doc = json.loads(rep.read_text())
+    assert doc["model"] == "calibrated" and doc["total"] == 8
+    files = list((tmp_path / "cache").glob("calib-*.json"))
+    assert len(files) == 1
+    stamp = files[0].stat().st_mtime_ns
+    # a plan of it: every step reports the outcome shares it was chosen on
+    for g in doc["goals"]:
+        if g["reachable"]:
+            for st in g["steps"]:
+                shares = st["calibrated_outcomes"]
+                assert shares and all(abs(sum(v.values()) - 1.0) < 1e-3 for v in shares.values())
+    capsys.readouterr()
+    # the second compile reads the cache and rebuilds nothing
+    assert main(argv) == 0
+    assert files[0].stat().st_mtime_ns == stamp
+    assert json.loads(rep.read_text()) == doc
+    # bad calibration options: one line, exit 2
+    assert main(["compile", str(RECT), "--calib-step", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "fine step" in err
+
+
+def test_default_friction_floor_follows_the_servo_error():
+    from plancc.cli_compile import default_mu_floor
+
+    # below tan(error) a part slides off a palm that should be level
+    for err in (0.0, 1.0, 2.0, 5.0, 8.0):
+        lo = default_mu_floor(err, 0.5)
+        assert lo >= math.tan(math.radians(err)) and lo >= 0.02
+        assert lo - math.tan(math.radians(err)) <= 0.05 + 1e-12 or lo == 0.02
+    assert default_mu_floor(5.0, 0.2) == pytest.approx(0.1)
+    assert default_mu_floor(11.0, 0.2) == 0.2      # never above mu_max
