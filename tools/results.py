@@ -1,0 +1,176 @@
+#!/usr/bin/env python3
+"""Measure every plan of every example part in the simulated rig and write
+the tables of docs/results.md (issue 6 item 6, issue 7 item 5).
+
+    .venv/bin/python tools/results.py [--models thesis,robust,calibrated]
+        [--parts parts/house.json ...] [--trials 200] [--seed 1]
+        [--sweep GOAL] [--sweep-trials 100] [--out out/results] [--doc docs/results.md]
+
+For each part and model it compiles a homing plan (unknown start) for every
+goal the model reaches (`plancc compile --all-goals`; symmetric parts with
+--modulo-symmetry), runs `plancc verify --json` on each at mu in
+[0.02, mu_max], e in [0, 0.3] and +-5 deg servo error, and collects the
+success rate, its Wilson interval, the failure breakdown and, per plan, the
+step where trials first left the expected states with the transitions seen
+there. `--sweep house:a:left` also runs the calibration sweep (0-11 deg) of
+that plan. The JSON reports stay in --out; the tables are printed and, with
+--doc, replace the part of that file between the markers
+`<!-- results:begin -->` and `<!-- results:end -->`.
+
+The verify seed (default 1) differs from the calibration seed (0), so the
+calibrated plans are measured on trials their calibration never saw.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+
+
+def plancc() -> list[str]:
+    exe = ROOT / ".venv/bin/plancc"
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "plancc"]
+
+
+def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+
+
+def symmetric(part: str) -> bool:
+    sys.path.insert(0, str(ROOT / "compiler"))
+    from plancc.partfile import load_part
+    from plancc.symmetry import rotational_symmetries
+
+    return len(rotational_symmetries(load_part(part).geometry)) > 1
+
+
+def goals_of(part: str, model: str, extra: list[str], out: Path) -> tuple[list[str], dict]:
+    rep = out / f"{Path(part).stem}-{model}-goals.json"
+    r = run(plancc() + ["compile", part, "--model", model, "--all-goals", "--report", str(rep)] + extra)
+    if r.returncode != 0:
+        raise SystemExit(f"results: plancc compile --all-goals {part} --model {model}: {r.stderr.strip()}")
+    doc = json.loads(rep.read_text())
+    return [f"{g['goal']['name']}:{g['goal']['palm']}" for g in doc["goals"] if g["reachable"]], doc
+
+
+def verify(part: str, plan: Path, args, out: Path, sweep: bool = False) -> dict:
+    rep = out / (plan.stem + ("-sweep" if sweep else "") + ".json")
+    cmd = plancc() + ["verify", part, str(plan), "--json", "--quiet", "-o", str(rep),
+                      "--seed", str(args.seed), "--calib-error", "5"]
+    cmd += ["--trials", str(args.sweep_trials), "--calib-sweep"] if sweep else ["--trials", str(args.trials)]
+    if sweep:
+        cmd.remove("--calib-error")
+        cmd.remove("5")
+    r = run(cmd)
+    if r.returncode != 0:
+        raise SystemExit(f"results: {' '.join(cmd)}: {r.stderr.strip()}")
+    return json.loads(rep.read_text())
+
+
+def pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def first_failure(run_doc: dict) -> str:
+    """The step where most diverging trials first left the model, with the
+    transition seen most there."""
+    steps = [s for s in run_doc["steps"] if s["first_divergences"]]
+    if not steps:
+        return "—"
+    s = max(steps, key=lambda s: s["first_divergences"])
+    wrong = [t for t in s["transitions"] if t["to"] not in t["expected"]]
+    t = max(wrong, key=lambda t: t["count"]) if wrong else None
+    what = f"{t['from']} → {t['to']} ({t['count']}×, expected {'/'.join(t['expected'])})" if t else ""
+    return f"step {s['step']} {s['kind']}: {s['first_divergences']} trials; {what}"
+
+
+def table(rows: list[dict]) -> list[str]:
+    out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failures start |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        run_doc = r["verify"]["runs"][0]
+        o = run_doc["outcomes"]
+        lo, hi = run_doc["wilson95"]
+        out.append(f"| {r['part']} | {r['model']} | {r['goal']} | {r['cycle']:.1f} | "
+                   f"{run_doc['success']}/{run_doc['trials']} ({pct(run_doc['success_rate'])}) | "
+                   f"{pct(lo)}–{pct(hi)} | {o['wrong_state']} | {o['fell_off']} | {o['jammed']} | "
+                   f"{o['moving']} | {first_failure(run_doc)} |")
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--parts", nargs="*", default=sorted(glob.glob(str(ROOT / "parts/*.json"))))
+    ap.add_argument("--models", default="thesis,robust")
+    ap.add_argument("--trials", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--sweep", action="append", default=[], metavar="PART:EDGE:PALM",
+                    help="also run the calibration sweep of this part's plan for EDGE:PALM (model: the first)")
+    ap.add_argument("--sweep-trials", type=int, default=100)
+    ap.add_argument("--out", default=str(ROOT / "out/results"))
+    ap.add_argument("--doc", default=None, help="replace the marked section of this Markdown file")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    rows, counts, sweeps = [], [], []
+    for part in args.parts:
+        stem = Path(part).stem
+        extra = ["--modulo-symmetry"] if symmetric(part) else []
+        for model in args.models.split(","):
+            goals, doc = goals_of(part, model, extra, out)
+            counts.append((doc["part"], model, doc["reachable"], doc["total"], bool(extra)))
+            for g in goals:
+                plan = out / f"{stem}-{model}-{g.replace(':', '-')}.bin"
+                r = run(plancc() + ["compile", part, "--model", model, "--goal", g, "-o", str(plan), "--json"] + extra)
+                if r.returncode != 0:
+                    raise SystemExit(f"results: compile {part} {g}: {r.stderr.strip()}")
+                cycle = json.loads(r.stdout)["cycle_time_s"]
+                print(f"[{time.time() - t0:6.0f} s] verify {stem} {model} {g} ({cycle:.0f} s cycle)", flush=True)
+                rows.append({"part": doc["part"], "model": model, "goal": g, "cycle": cycle,
+                             "verify": verify(part, plan, args, out)})
+                if f"{stem}:{g}" in args.sweep and model == args.models.split(",")[0]:
+                    sweeps.append((doc["part"], model, g, verify(part, plan, args, out, sweep=True)))
+    cmd = " ".join(["tools/results.py", "--models", args.models, "--trials", str(args.trials),
+                    "--seed", str(args.seed)] + [f"--sweep {s}" for s in args.sweep])
+    lines = [f"Measured with `.venv/bin/python {cmd}` ({time.strftime('%Y-%m-%d')}, "
+             f"{time.time() - t0:.0f} s on this machine's 2 cores).",
+             "", "Goals with a homing plan (unknown start) per model:", "",
+             "| part | model | goals with a plan | of |", "|---|---|---|---|"]
+    for name, model, k, n, sym in counts:
+        lines.append(f"| {name} | {model}{' (modulo symmetry)' if sym else ''} | {k} | {n} |")
+    lines += ["", f"Every plan, {args.trials} trials each, μ ∈ [0.02, μ_max], e ∈ [0, 0.3], "
+              "±5° per servo (uniform), random start state and position:", ""]
+    lines += table(rows)
+    for name, model, g, doc in sweeps:
+        lines += ["", f"Calibration sweep, {name} {model} plan to {g} "
+                  f"({doc['runs'][0]['trials']} trials per row, each servo off by exactly ±m):", "",
+                  "| servo error m | success | Wilson 95 % |", "|---|---|---|"]
+        for r in doc["runs"]:
+            lo, hi = r["wilson95"]
+            lines.append(f"| {r['calib_error_deg']:g}° | {r['success']}/{r['trials']} "
+                         f"({pct(r['success_rate'])}) | {pct(lo)}–{pct(hi)} |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if args.doc:
+        doc_path = Path(args.doc)
+        old = doc_path.read_text() if doc_path.exists() else f"{BEGIN}\n{END}\n"
+        if BEGIN not in old or END not in old:
+            raise SystemExit(f"results: {args.doc}: no {BEGIN} … {END} section")
+        head, rest = old.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        doc_path.write_text(head + BEGIN + "\n" + text + END + tail)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
