@@ -62,14 +62,17 @@ def goals_of(part: str, model: str, extra: list[str], out: Path) -> tuple[list[s
     return [f"{g['goal']['name']}:{g['goal']['palm']}" for g in doc["goals"] if g["reachable"]], doc
 
 
-def verify(part: str, plan: Path, args, out: Path, sweep: bool = False) -> dict:
+def verify(part: str, plan: Path, args, out: Path, sweep: bool = False,
+           calibration: str | None = None) -> dict:
     rep = out / (plan.stem + ("-sweep" if sweep else "") + ".json")
     cmd = plancc() + ["verify", part, str(plan), "--json", "--quiet", "-o", str(rep),
-                      "--seed", str(args.seed), "--calib-error", "5"]
-    cmd += ["--trials", str(args.sweep_trials), "--calib-sweep"] if sweep else ["--trials", str(args.trials)]
+                      "--seed", str(args.seed), "--mu", args.mu]
     if sweep:
-        cmd.remove("--calib-error")
-        cmd.remove("5")
+        cmd += ["--trials", str(args.sweep_trials), "--calib-sweep"]
+    else:
+        cmd += ["--trials", str(args.trials), "--calib-error", str(args.calib_error)]
+    if calibration:
+        cmd += ["--calibration", calibration]
     r = run(cmd)
     if r.returncode != 0:
         raise SystemExit(f"results: {' '.join(cmd)}: {r.stderr.strip()}")
@@ -116,6 +119,8 @@ def main() -> int:
     ap.add_argument("--sweep", action="append", default=[], metavar="PART:EDGE:PALM",
                     help="also run the calibration sweep of this part's plan for EDGE:PALM (model: the first)")
     ap.add_argument("--sweep-trials", type=int, default=100)
+    ap.add_argument("--mu", default="0.02..0.2", help="friction range of the trials (default 0.02..0.2)")
+    ap.add_argument("--calib-error", type=float, default=5.0, help="servo error bound of the trials (deg)")
     ap.add_argument("--out", default=str(ROOT / "out/results"))
     ap.add_argument("--doc", default=None, help="replace the marked section of this Markdown file")
     args = ap.parse_args()
@@ -134,22 +139,27 @@ def main() -> int:
                 r = run(plancc() + ["compile", part, "--model", model, "--goal", g, "-o", str(plan), "--json"] + extra)
                 if r.returncode != 0:
                     raise SystemExit(f"results: compile {part} {g}: {r.stderr.strip()}")
-                cycle = json.loads(r.stdout)["cycle_time_s"]
+                info = json.loads(r.stdout)
+                cycle = info["cycle_time_s"]
                 print(f"[{time.time() - t0:6.0f} s] verify {stem} {model} {g} ({cycle:.0f} s cycle)", flush=True)
                 rows.append({"part": doc["part"], "model": model, "goal": g, "cycle": cycle,
-                             "verify": verify(part, plan, args, out)})
+                             "verify": verify(part, plan, args, out, calibration=info.get("calibration_file"))})
                 if f"{stem}:{g}" in args.sweep and model == args.models.split(",")[0]:
-                    sweeps.append((doc["part"], model, g, verify(part, plan, args, out, sweep=True)))
+                    sweeps.append((doc["part"], model, g, verify(part, plan, args, out, sweep=True,
+                                                                 calibration=info.get("calibration_file"))))
     cmd = " ".join(["tools/results.py", "--models", args.models, "--trials", str(args.trials),
-                    "--seed", str(args.seed)] + [f"--sweep {s}" for s in args.sweep])
+                    "--seed", str(args.seed), "--mu", args.mu, "--calib-error", f"{args.calib_error:g}"]
+                   + [f"--sweep {s}" for s in args.sweep]
+                   + (["--parts"] + [os.path.relpath(p, ROOT) for p in args.parts]
+                      if len(args.parts) < len(glob.glob(str(ROOT / "parts/*.json"))) else []))
     lines = [f"Measured with `.venv/bin/python {cmd}` ({time.strftime('%Y-%m-%d')}, "
              f"{time.time() - t0:.0f} s on this machine's 2 cores).",
              "", "Goals with a homing plan (unknown start) per model:", "",
              "| part | model | goals with a plan | of |", "|---|---|---|---|"]
     for name, model, k, n, sym in counts:
         lines.append(f"| {name} | {model}{' (modulo symmetry)' if sym else ''} | {k} | {n} |")
-    lines += ["", f"Every plan, {args.trials} trials each, μ ∈ [0.02, μ_max], e ∈ [0, 0.3], "
-              "±5° per servo (uniform), random start state and position:", ""]
+    lines += ["", f"Every plan, {args.trials} trials each, μ ∈ [{args.mu.replace('..', ', ')}], e ∈ [0, 0.3], "
+              f"±{args.calib_error:g}° per servo (uniform), random start state and position along the palm:", ""]
     lines += table(rows)
     for name, model, g, doc in sweeps:
         lines += ["", f"Calibration sweep, {name} {model} plan to {g} "

@@ -34,7 +34,7 @@ import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
-from typing import Callable, Iterable
+from typing import Callable, Iterable, NamedTuple
 
 import numpy as np
 
@@ -401,15 +401,20 @@ def cache_key(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
+def cache_path(geom, rig: Rig, rests, unc: Uncertainty) -> str:
+    return os.path.join(cache_dir(), f"calib-{cache_key(geom, rig, sorted(rests), unc)}.json")
+
+
 def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = None,
                  progress: Progress | None = None, use_cache: bool = True,
                  simulate: Callable | None = None) -> tuple[CalibrationTable, bool]:
-    """(table, from_cache): the cached table for these inputs, else build and store it.
+    """(table, from_cache): the cached table for these inputs, else build and
+    store it (`cache_path` names the file).
 
     A cache file that cannot be read is rebuilt (and overwritten), never trusted.
     """
     rests = sorted(rests)
-    path = os.path.join(cache_dir(), f"calib-{cache_key(geom, rig, rests, unc)}.json")
+    path = cache_path(geom, rig, rests, unc)
     if use_cache and os.path.exists(path):
         try:
             with open(path, encoding="utf-8") as f:
@@ -430,6 +435,48 @@ def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = 
 
 
 # ------------------------------------------------------------------ motions
+
+class CalibratedTransition(NamedTuple):
+    """A run of openings with one calibrated outcome set for one state (the
+    fields plancc.explain.propagate reads of a plancc.transitions.Transition)."""
+
+    start: State
+    direction: str
+    phi_lo: float
+    phi_hi: float
+    to: frozenset
+
+
+class CalibratedAnalysis:
+    """The expected outcomes of a calibration table in the shape plancc.explain
+    propagates (`.transitions`): what `plancc verify --calibration` compares a
+    calibrated plan's trials with."""
+
+    def __init__(self, table: "CalibrationTable", rests: Iterable[State]):
+        self.transitions = []
+        for m in calibrated_motions(table, rests):
+            for s, outs in m.action.items():
+                t = self.transitions[-1] if self.transitions else None
+                if t is not None and t.start == s and t.direction == m.direction \
+                        and t.to == outs and abs(t.phi_hi - m.phi_lo) < 1e-12:
+                    self.transitions[-1] = t._replace(phi_hi=m.phi_hi)
+                else:
+                    self.transitions.append(CalibratedTransition(s, m.direction, m.phi_lo, m.phi_hi, outs))
+
+
+def load_table(path) -> "CalibrationTable":
+    """A calibration table from a cache file; ValueError naming the problem."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except OSError as exc:
+        raise ValueError(f"cannot read: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"not JSON: {exc.msg} at line {exc.lineno}") from None
+    try:
+        return CalibrationTable.from_json(doc)
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"not a calibration table ({exc!r})") from None
 
 def calibrated_motions(table: CalibrationTable, rests: Iterable[State]) -> list[Motion]:
     """Motions for plancc.homing.SetSearch: per direction, the grid point j

@@ -129,14 +129,17 @@ def _planner(args):
     opts = replace(opts, modulo_symmetry=args.modulo_symmetry)
     if args.model != "calibrated":
         return part, Planner(part.geometry, rig, mu_max, e, opts)
-    from plancc.calibration import cached_table, stderr_progress
+    from plancc.calibration import cache_path, cached_table, stderr_progress
 
     unc = uncertainty_of(args, mu_max)
     base = Planner(part.geometry, rig, mu_max, e, PlanOptions(modulo_symmetry=args.modulo_symmetry))
     table, _ = cached_table(part.geometry, rig, base.rests, unc, jobs=args.jobs,
                             progress=stderr_progress(f"{part.name}: calibrating"),
                             use_cache=not args.no_cache)
-    return part, Planner(part.geometry, rig, mu_max, e, opts, _share=base, calibration=table)
+    planner = Planner(part.geometry, rig, mu_max, e, opts, _share=base, calibration=table)
+    if not args.no_cache:
+        planner.calibration_file = cache_path(part.geometry, rig, base.rests, unc)
+    return part, planner
 
 
 def _state(part, text, what):
@@ -155,6 +158,8 @@ def result_json(part, planner, res) -> dict:
         "start": "unknown" if len(res.start) > 1 else next(iter(res.start)).as_json(names),
         "reachable": res.reachable,
     }
+    if getattr(planner, "calibration_file", None):
+        d["calibration_file"] = planner.calibration_file
     if not res.reachable:
         d["reason"] = res.reason
         return d

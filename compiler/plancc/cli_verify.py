@@ -261,7 +261,18 @@ def run_verify(args) -> int:
     calib = vf.DEFAULT_CALIB_DEG if args.calib_error is None else args.calib_error
     jobs = args.jobs or os.cpu_count() or 1
 
-    analysis = plan_analysis(plan, geom, rig)
+    model = "thesis" if plan.thesis_model else "robust"
+    if args.calibration is not None:
+        from plancc.calibration import CalibratedAnalysis, load_table
+        from plancc.transitions import rest_states
+
+        try:
+            table = load_table(args.calibration)
+        except ValueError as ex:
+            raise ArgumentError(args.calibration, "", str(ex)) from None
+        analysis, model = CalibratedAnalysis(table, rest_states(geom)), "calibrated"
+    else:
+        analysis = plan_analysis(plan, geom, rig)
     starts = start_set(plan, geom)
     final = propagate(plan, analysis, starts)[-1]["states"]
     goal_set, goal_src = vf.goal_set_of(plan, geom, final, args.modulo_symmetry)
@@ -291,7 +302,7 @@ def run_verify(args) -> int:
         "plan_file": str(args.plan),
         "plan_id": f"0x{pid:08X}",
         "units": part.units,
-        "model": "thesis" if plan.thesis_model else "robust",
+        "model": model,
         "start": "unknown" if plan.start is None else plan.start.label(names),
         "start_set": [s.label(names) for s in starts],
         "goal": plan.goal.label(names),
@@ -347,6 +358,9 @@ def add_verify_parser(subparsers):
     p.add_argument("--calib-sweep", action="store_true",
                    help="success against calibration error: a run at each of 0, 2, 5, 8, 11 deg per servo "
                         "(each servo exactly ±DEG, random sign)")
+    p.add_argument("--calibration", metavar="TABLE.json", default=None,
+                   help="compare each step with this calibration table's outcomes (a calibrated "
+                        "plan: `plancc compile --json` names its table) instead of the geometric model")
     p.add_argument("--modulo-symmetry", action="store_true",
                    help="count every state that looks the same as the goal as success "
                         "(inferred from the plan when it was compiled so)")

@@ -304,6 +304,21 @@ def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, cap
     assert main(argv) == 0
     assert files[0].stat().st_mtime_ns == stamp
     assert json.loads(rep.read_text()) == doc
+    # a calibrated plan, verified against its own table's expectations
+    goal = next(f"{g['goal']['name']}:{g['goal']['palm']}" for g in doc["goals"] if g["reachable"])
+    plan = tmp_path / "r.bin"
+    capsys.readouterr()
+    assert main(["compile", str(RECT), "--model", "calibrated", "--modulo-symmetry", "--goal", goal,
+                 "-o", str(plan), "--json"] + COARSE) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert Path(info["calibration_file"]) == files[0]
+    vrep = tmp_path / "v.json"
+    assert main(["verify", str(RECT), str(plan), "--calibration", info["calibration_file"], "--trials", "2",
+                 "--jobs", "1", "--json", "--quiet", "-o", str(vrep)]) == 0
+    v = json.loads(vrep.read_text())
+    assert v["model"] == "calibrated" and v["runs"][0]["trials"] == 2
+    assert main(["verify", str(RECT), str(plan), "--calibration", str(tmp_path / "none.json")]) == 2
+    capsys.readouterr()
     # bad calibration options: one line, exit 2
     assert main(["compile", str(RECT), "--calib-step", "0"]) == 2
     err = capsys.readouterr().err
@@ -320,3 +335,35 @@ def test_default_friction_floor_follows_the_servo_error():
         assert lo - math.tan(math.radians(err)) <= 0.05 + 1e-12 or lo == 0.02
     assert default_mu_floor(5.0, 0.2) == pytest.approx(0.1)
     assert default_mu_floor(11.0, 0.2) == 0.2      # never above mu_max
+
+
+def test_calibrated_analysis_follows_the_table(table, tmp_path):
+    from plancc.explain import propagate
+
+    ana = cal.CalibratedAnalysis(table, REST)
+    s = State(0, LEFT)
+    for t in ana.transitions:
+        for j in range(table.count):
+            if t.phi_lo < table.phi(j) < t.phi_hi:
+                assert table.action(t.start, t.direction, j) == t.to
+    # merged: one run per state and outcome set, not one per grid point
+    runs = [t for t in ana.transitions if t.start == s]
+    assert len(runs) < 12
+    # a one-tilt plan propagates to the table's outcome
+    from plancc.planfile import Plan, Step
+    from plancc.regions import beta_max
+    phi = math.radians(100.0)
+    plan = Plan(steps=(Step("TILT_CW", phi, -beta_max(phi), 0.5, 0.5),), load_phi=phi,
+                load_beta=beta_max(phi), accel=1.0, start=s, goal=State(2, RIGHT), edge_count=5,
+                mu_max=0.2, restitution=0.1, fingerprint=0, margin_min_deg=0.0)
+    assert propagate(plan, ana, [s])[-1]["states"] == [State(2, RIGHT)]
+    # the file form loads; a broken one is a one-line ValueError
+    f = tmp_path / "t.json"
+    f.write_text(json.dumps(table.as_json()))
+    assert cal.load_table(f).as_json() == table.as_json()
+    f.write_text("[1, 2")
+    with pytest.raises(ValueError, match="not JSON"):
+        cal.load_table(f)
+    f.write_text('{"format": 1}')
+    with pytest.raises(ValueError, match="not a calibration table"):
+        cal.load_table(f)
