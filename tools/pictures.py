@@ -7,10 +7,10 @@ Compiles two plans for the thesis' house with the thesis' model (a homing
 plan from an unknown start and a known-start plan from b:left, both to
 a:left) into a temporary directory, then runs `plancc draw` for the part, both
 plan strips, the transition graph and the shadows with the homing plan's path,
-and writes a short animated GIF (PNGs re-saved with a 64-colour palette to keep
-the docs small) of a synthetic run (the house resting on the
-level left palm while the cone turns clockwise; a stand-in until plancc.sim
-records real runs). The same inputs give the same files.
+and writes a short animated GIF of a real run of the simulated rig
+(plancc.sim: the house tilted from b:left at 55 deg, landing on d). PNGs are
+re-saved with a 64-colour palette to keep the docs small. The same inputs
+give the same files.
 """
 
 from __future__ import annotations
@@ -24,15 +24,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "compiler"))
 
-import numpy as np  # noqa: E402
 
 from plancc.cli import main as plancc  # noqa: E402
 from plancc.draw.animation import write_gif  # noqa: E402
-from plancc.draw.common import rest_pose  # noqa: E402
 from plancc.partfile import load_part  # noqa: E402
 from plancc.rig import THESIS_RIG  # noqa: E402
 from plancc.states import LEFT, State  # noqa: E402
-from plancc.trajectory import palm_angles  # noqa: E402
 
 HOUSE = ROOT / "parts" / "house.json"
 
@@ -54,21 +51,18 @@ def shrink_png(path: Path, colors: int = 64) -> None:
     q.save(path, optimize=True)
 
 
-def synthetic_trace(rows: int = 30) -> tuple:
-    """Rows (t, psi_left, psi_right, x, y, theta): the house on edge a on the
-    left palm, the cone (phi 100 deg) level for 0.24 s, then turning clockwise
-    by 35 deg; the part kept in its rest pose against the right palm."""
+def simulated_trace() -> tuple:
+    """A real run of the simulated rig (plancc.sim): the house on edge b on the
+    left palm, one clockwise tilt at phi = 55 deg (0.5 rad/s, mu 0.19, e 0.1),
+    recorded every 0.12 s; it lands on d (docs/mechanics.md's table)."""
+    from plancc.sim import Physics, simulate, tilt_samples
+
     part = load_part(HOUSE)
     rig = THESIS_RIG.in_units(part.units)
-    phi = math.radians(100.0)
-    out = []
-    for i in range(rows):
-        frac = min(1.0, max(0, i - 6) / (rows - 10))
-        beta = (math.pi - phi) / 2 - math.radians(35.0) * frac
-        psi_l, psi_r = palm_angles(phi, beta)
-        out.append((0.04 * i, psi_l, psi_r, *rest_pose(part.geometry, State(0, LEFT), psi_l, psi_r,
-                                                      rig.hinge_gap)))
-    return part, rig, np.array(out)
+    rows = tilt_samples(rig, math.radians(55.0), "cw")
+    out = simulate(part.geometry, rig, rows, State(1, LEFT), Physics(mu=0.19, restitution=0.1, start_pos=0.1),
+                   record=True, record_every=0.12)
+    return part, rig, out
 
 
 def main() -> int:
@@ -87,10 +81,13 @@ def main() -> int:
         run("draw", "plan", HOUSE, homing, "-o", out / "house-plan-homing.png")
         run("draw", "graph", HOUSE, "--model", "thesis", "-o", out / "house-graph.svg")
         run("draw", "shadows", HOUSE, homing, "-o", out / "house-shadows.png")
-    part, rig, trace = synthetic_trace()
-    print(f"write_gif(house, thesis rig, synthetic trace of {len(trace)} rows) -> {out / 'house-run.gif'}")
-    write_gif(part.geometry, rig, trace, out / "house-run.gif", fps=10, outline=part.vertices,
-              title="synthetic", size_inches=3.2)
+    part, rig, run_ = simulated_trace()
+    trace = run_.trace
+    print(f"write_gif(house, thesis rig, simulated tilt b:left at 55 deg -> {run_.kind} "
+          f"{run_.state.label(part.geometry.edge_names) if run_.state else ''}, {len(trace)} rows) "
+          f"-> {out / 'house-run.gif'}")
+    write_gif(part.geometry, rig, trace, out / "house-run.gif", fps=1 / 0.12, outline=part.vertices,
+              title="b:left, tilt at 55°", size_inches=3.2)
     for f in sorted(out.glob("house-*.png")):
         shrink_png(f)
     total = sum(f.stat().st_size for f in out.iterdir() if f.is_file())
