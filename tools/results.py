@@ -4,18 +4,20 @@ the tables of docs/results.md (issue 6 item 6, issue 7 item 5).
 
     .venv/bin/python tools/results.py [--models thesis,robust,calibrated]
         [--parts parts/house.json ...] [--trials 200] [--seed 1]
-        [--sweep GOAL] [--sweep-trials 100] [--out out/results] [--doc docs/results.md]
+        [--mu 0.02..0.2] [--calib-error 5] [--sweep PART:EDGE:PALM]
+        [--sweep-trials 100] [--out out/results] [--doc docs/results.md --section NAME]
 
 For each part and model it compiles a homing plan (unknown start) for every
 goal the model reaches (`plancc compile --all-goals`; symmetric parts with
---modulo-symmetry), runs `plancc verify --json` on each at mu in
-[0.02, mu_max], e in [0, 0.3] and +-5 deg servo error, and collects the
-success rate, its Wilson interval, the failure breakdown and, per plan, the
-step where trials first left the expected states with the transitions seen
-there. `--sweep house:a:left` also runs the calibration sweep (0-11 deg) of
-that plan. The JSON reports stay in --out; the tables are printed and, with
---doc, replace the part of that file between the markers
-`<!-- results:begin -->` and `<!-- results:end -->`.
+--modulo-symmetry), runs `plancc verify --json` on each at mu in --mu,
+e in [0, 0.3] and +---calib-error deg servo error, and collects the success
+rate, its Wilson interval, the failure breakdown and, per plan, the step
+where trials first left the expected states (for calibrated plans: those of
+their own calibration table) with the transitions seen there. `--sweep
+house:a:left` also runs the calibration sweep (0-11 deg) of that plan. The
+JSON reports stay in --out; the tables are printed and, with --doc, replace
+the part of that file between `<!-- results:SECTION:begin -->` and
+`<!-- results:SECTION:end -->`.
 
 The verify seed (default 1) differs from the calibration seed (0), so the
 calibrated plans are measured on trials their calibration never saw.
@@ -33,7 +35,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
 def plancc() -> list[str]:
@@ -123,6 +124,8 @@ def main() -> int:
     ap.add_argument("--calib-error", type=float, default=5.0, help="servo error bound of the trials (deg)")
     ap.add_argument("--out", default=str(ROOT / "out/results"))
     ap.add_argument("--doc", default=None, help="replace the marked section of this Markdown file")
+    ap.add_argument("--section", default="main",
+                    help="the section: between <!-- results:SECTION:begin --> and <!-- results:SECTION:end -->")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -172,6 +175,7 @@ def main() -> int:
     text = "\n".join(lines) + "\n"
     print(text)
     if args.doc:
+        BEGIN, END = f"<!-- results:{args.section}:begin -->", f"<!-- results:{args.section}:end -->"
         doc_path = Path(args.doc)
         old = doc_path.read_text() if doc_path.exists() else f"{BEGIN}\n{END}\n"
         if BEGIN not in old or END not in old:
