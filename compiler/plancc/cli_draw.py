@@ -127,20 +127,11 @@ def _cmd_shadows(args) -> int:
     return 0
 
 
-def _columns(text: str) -> int:
-    import argparse
-
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if not 1 <= n <= 50:
-        raise argparse.ArgumentTypeError(f"must lie in 1..50: {text!r}")
-    return n
-
 
 def add_draw_parser(subparsers):
     """Add `draw part|plan|graph|shadows`; returns the new parser."""
+    from plancc.cli_verify import _int_type
+
     d = subparsers.add_parser("draw", help="draw a part, a plan, the transition graph or the shadows (SVG/PNG)",
                               description="Pictures as SVG or PNG, by the extension of -o "
                                           "(docs/pictures.md).")
@@ -161,7 +152,7 @@ def add_draw_parser(subparsers):
     p.add_argument("-o", "--output", metavar="FILE", required=True, help=out_help)
     p.add_argument("--rig", metavar="RIG.json", default=None,
                    help="the rig the plan was made for (default: the thesis rig)")
-    p.add_argument("--columns", type=_columns, default=5, metavar="N", help="panels per row (default 5)")
+    p.add_argument("--columns", type=_int_type(1, 50, "--columns"), default=5, metavar="N", help="panels per row (default 5)")
     p.set_defaults(run=_with_matplotlib(_cmd_plan))
 
     p = sub.add_parser("graph", help="the transition graph (states, tilt arcs with their phi intervals)",

@@ -9,7 +9,6 @@ import io
 import json
 import math
 import multiprocessing
-from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
@@ -27,6 +26,7 @@ from plancc.explain import check_fingerprint, plan_analysis, propagate, start_se
 from plancc.partfile import load_part
 from plancc.planfile import read_plan
 from plancc.rig import THESIS_RIG
+from plancc.sim import Physics
 from plancc.states import LEFT, RIGHT, State
 from plancc.transitions import rest_states
 
@@ -64,18 +64,8 @@ def setups():
 
 # ---------------------------------------------------------------- the fake simulator
 
-@dataclass(frozen=True)
-class FakePhysics:
-    """plancc.sim.Physics, field for field."""
-
-    mu: float
-    restitution: float
-    calib_error: tuple[float, float] = (0.0, 0.0)
-    start_pos: float = 0.5
-    dt: float = 1e-3
-    iterations: int = 40
-    settle_time: float = 3.0
-    seed: int = 0
+# the fake backend hands out the real parameter record
+FakePhysics = Physics
 
 
 class FakeOutcome(NamedTuple):
