@@ -8,25 +8,21 @@ uint32_t seg_length2(int32_t dphi, int32_t dbeta)
     return (uint32_t)(l > r ? l : r);
 }
 
+/* Bit by bit from the top: 32 steps of one 32 x 32 -> 64 product (smaller
+ * on the AVR than a shift-and-subtract root on 64-bit values). */
 uint32_t isqrt64(uint64_t x)
 {
-    uint64_t r = 0, bit = (uint64_t)1 << 62;
-    uint64_t rem = x;
-    while (bit > rem)
-        bit >>= 2;
-    while (bit != 0) {
-        if (rem >= r + bit) {
-            rem -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-        bit >>= 2;
-    }
+    uint32_t r = 0, bit = UINT32_C(0x80000000), t;
+    do {
+        t = r | bit;
+        if ((uint64_t)t * t <= x)
+            r = t;
+        bit >>= 1;
+    } while (bit != 0u);
     /* r = floor(sqrt(x)); round to nearest: x - r^2 > r means sqrt(x) > r + 1/2 */
-    if (rem > r)
+    if (x - (uint64_t)r * r > r)
         r++;
-    return (uint32_t)r;
+    return r;
 }
 
 uint32_t seg_recip(uint32_t t, uint16_t *lo)
@@ -36,46 +32,53 @@ uint32_t seg_recip(uint32_t t, uint16_t *lo)
     return (uint32_t)(r >> 16);
 }
 
+/* (n + d / 2) / d, the rounding division of seg_setup: one function, not
+ * four inlined 64-bit divisions (smaller on the AVR) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static uint64_t rdiv64(uint64_t n, uint64_t d)
+{
+    return (n + d / 2u) / d;
+}
+
 uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
                   uint16_t omega, uint16_t accel)
 {
     /* Work in 0.5e-4 rad: a palm speed of 1e-3 rad/s is 20 of those per s. */
-    uint64_t d = seg_length2(phi1 - phi0, beta1 - beta0);
-    uint64_t v = (uint64_t)omega * 20u, a = (uint64_t)accel * 20u;
+    uint32_t d = seg_length2(phi1 - phi0, beta1 - beta0);
+    uint32_t v = (uint32_t)omega * 20u, a = (uint32_t)accel * 20u;
+    uint64_t da = (uint64_t)d * a, vv = (uint64_t)v * v, tt, ta;
     g->phi0 = phi0;
     g->beta0 = beta0;
     g->dphi = phi1 - phi0;
     g->dbeta = beta1 - beta0;
-    if (d == 0u || v == 0u || a == 0u) {
+    g->u_a = Q16_ONE / 2u;
+    if (da == 0u || v == 0u) {
         g->t_a = g->t_c = g->t_total = 0;
-        g->u_a = Q16_ONE / 2u;
         return 0;
     }
-    if (d * a >= v * v) {
+    if (da >= vv) {
         /* trapezoid: ramp v/a, cruise; T = D/v + v/a */
-        uint64_t ta = ((uint64_t)omega * 1000000u + accel / 2u) / accel;
-        uint64_t tt = ((d * a + v * v) * 1000000u + (v * a) / 2u) / (v * a);
-        if (tt > SEG_MAX_US)
-            return 1;
-        if (tt < 2u * ta)
-            tt = 2u * ta;
-        g->t_a = (uint32_t)ta;
-        g->t_total = (uint32_t)tt;
-        g->t_c = (uint32_t)(tt - 2u * ta);
+        uint32_t ua;
+        ta = rdiv64((uint64_t)omega * 1000000u, accel);
+        tt = rdiv64((da + vv) * 1000000u, (uint64_t)v * a);
         /* u_a = (v^2 / 2a) / D */
-        g->u_a = (uint32_t)((v * v * Q16_ONE + a * d) / (2u * a * d));
-        if (g->u_a > Q16_ONE / 2u)
-            g->u_a = Q16_ONE / 2u;
+        ua = (uint32_t)rdiv64(vv << 16, 2u * da);
+        if (ua < Q16_ONE / 2u)
+            g->u_a = ua;
     } else {
         /* triangle: ramp sqrt(D/a), T = 2 sqrt(D/a) */
-        uint64_t ta = isqrt64((d * UINT64_C(1000000000000) + a / 2u) / a);
-        if (2u * ta > SEG_MAX_US)
-            return 1;
-        g->t_a = (uint32_t)ta;
-        g->t_c = 0;
-        g->t_total = (uint32_t)(2u * ta);
-        g->u_a = Q16_ONE / 2u;
+        ta = isqrt64(rdiv64((uint64_t)d * UINT64_C(1000000000000), a));
+        tt = 2u * ta;
     }
+    if (tt > SEG_MAX_US)
+        return 1;
+    if (tt < 2u * ta) /* the trapezoid's roundings */
+        tt = 2u * ta;
+    g->t_c = (uint32_t)(tt - 2u * ta);
+    g->t_a = (uint32_t)ta;
+    g->t_total = (uint32_t)tt;
     return 0;
 }
 
