@@ -503,7 +503,11 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
     if (fit == E_OK)
         pr(fw, FW_STR("yes\n"));
     else
+#if FW_ERROR_TEXTS
         pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), A(fit), fw_error_text(fit));
+#else
+        pr(fw, FW_STR("no (error:" F_U ")\n"), A(fit));
+#endif
     return E_OK;
 }
 
@@ -552,6 +556,18 @@ static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+/* FW_HELP_TEXT: 1 (the default, the host) prints the help text below; 0
+ * (the Uno's default, for its 16 KB of flash) prints the command words on
+ * one line (docs/console.md). */
+#ifndef FW_HELP_TEXT
+#ifdef __AVR__
+#define FW_HELP_TEXT 0
+#else
+#define FW_HELP_TEXT 1
+#endif
+#endif
+
+#if FW_HELP_TEXT
 /* printed with pr(): "\n" ends a line (CR LF); it holds no control byte */
 static const char help_text[] FW_ROM =
     "commands (one per line; replies ok or error:<code> <text>):\n"
@@ -565,6 +581,7 @@ static const char help_text[] FW_ROM =
     "  hold | resume | stop | home | speed [percent] | limits\n"
     "  set [name value] | save    options; save stores calibration and options\n"
     "real-time: ? status, ! hold, ~ resume, Ctrl-X stop\n";
+#endif
 
 /* The commands, in the order of the switch in console_line, and the word
  * count each needs (0: the command checks its arguments itself). A line
@@ -574,6 +591,24 @@ enum { C_HELP, C_STATUS, C_JOG, C_PULSE, C_CAL, C_SAVE, C_PLAN, C_UPLOAD, C_RUN,
 static const char w_commands[] FW_ROM = "help\0status\0jog\0pulse\0cal\0save\0plan\0upload\0run\0hold\0resume\0"
                                         "stop\0home\0speed\0limits\0set\0";
 static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 1, 0};
+
+#if !FW_HELP_TEXT
+/* "commands: help status ... set; real-time: ? ! ~ ^X": the words of w_commands */
+static void help_words(struct fw *fw)
+{
+    const char *w = w_commands;
+    uint8_t c;
+    out_rom(&fw->out, FW_STR("commands:"));
+    for (;;) {
+        out_char(&fw->out, ' ');
+        while ((c = fw_rom_byte(w++)) != 0u)
+            out_char(&fw->out, (char)c);
+        if (fw_rom_byte(w) == 0u)
+            break;
+    }
+    pr(fw, FW_STR("; real-time: ? ! ~ ^X\n"));
+}
+#endif
 
 static uint8_t command(struct fw *fw, char **tok, uint8_t n)
 {
@@ -586,7 +621,11 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
         return E_UNKNOWN_COMMAND;
     switch (c) {
     case C_HELP:
+#if FW_HELP_TEXT
         pr(fw, help_text);
+#else
+        help_words(fw);
+#endif
         return E_OK;
     case C_STATUS:
         console_status(fw);

@@ -1,6 +1,8 @@
 #include "errors.h"
 #include "fw_port.h"
 
+#if FW_ERROR_TEXTS
+
 /* The texts back to back in list order, each with its terminator, and the
  * codes in the same order: a walk instead of a switch, whose jump table
  * avr-gcc would put in RAM. */
@@ -20,3 +22,4 @@ const char *fw_error_text(uint8_t code)
             ;
     return t;
 }
+#endif

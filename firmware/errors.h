@@ -59,8 +59,22 @@ enum fw_error {
     E__END
 };
 
+/* FW_ERROR_TEXTS: 1 (the default, the host) prints `error:<code> <text>`;
+ * 0 (the Uno's default, for its 16 KB of flash) prints `error:<code>` only
+ * and leaves the texts out of the image: `plancc` (compiler/plancc/flash.py)
+ * and docs/console.md give the text of a code. */
+#ifndef FW_ERROR_TEXTS
+#ifdef __AVR__
+#define FW_ERROR_TEXTS 0
+#else
+#define FW_ERROR_TEXTS 1
+#endif
+#endif
+
+#if FW_ERROR_TEXTS
 /* Text of an error code, a string in ROM (FW_ROM); "unknown error" for codes
  * not in the list. */
 const char *fw_error_text(uint8_t code);
+#endif
 
 #endif

@@ -82,8 +82,10 @@ void out_error(struct out *o, uint8_t code)
 {
     out_rom(o, FW_STR("error:"));
     out_u32(o, code);
+#if FW_ERROR_TEXTS
     out_char(o, ' ');
     out_rom(o, fw_error_text(code));
+#endif
     out_nl(o);
 }
 

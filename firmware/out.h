@@ -25,7 +25,7 @@ void out_fixed(struct out *o, int32_t v, uint8_t decimals);
 void out_ufixed(struct out *o, uint32_t m, uint8_t decimals);
 void out_hex(struct out *o, uint32_t v, uint8_t digits);
 void out_nl(struct out *o); /* "\r\n" and flush */
-/* "error:<code> <text>\r\n" */
+/* "error:<code> <text>\r\n" ("error:<code>\r\n" without FW_ERROR_TEXTS) */
 void out_error(struct out *o, uint8_t code);
 void out_ok(struct out *o);
 

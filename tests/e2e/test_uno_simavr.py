@@ -86,10 +86,13 @@ def run_and_measure(con: Console, dev: UnoDevice, ref, cal, rate=50, timeout=120
 
 def test_console_answers(uno_console):
     c = uno_console
-    assert any("jog" in ln for ln in c.cmd("help"))
+    # the Uno's help is one line of command words, its errors codes only
+    # (FW_HELP_TEXT, FW_ERROR_TEXTS off: docs/boards/uno.md)
+    assert c.cmd("help") == ["commands: help status jog pulse cal save plan upload run hold resume stop home speed "
+                             "limits set; real-time: ? ! ~ ^X", "ok"]
     assert c.cmd("status")[0].startswith("<Idle|phi:90.00|beta:0.00|left:135.00,1850.0|right:45.00,1425.0|")
-    assert c.cmd("bogus")[0] == "error:1 unknown command"
-    assert c.cmd("x" * 100)[0] == "error:3 line too long"
+    assert c.cmd("bogus") == ["error:1"]
+    assert c.cmd("x" * 100) == ["error:3"]
     c.send("?")
     assert c.read_line().startswith("<Idle|")
 
