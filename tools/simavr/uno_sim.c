@@ -11,7 +11,8 @@
  * it changes and at exit: a restart of uno_sim is a power cycle. --speed X:
  * simulated time runs at most X times real time (default 1; 0 = as fast as
  * possible). --stack-report: at exit, print the stack's high-water mark
- * (the RAM is painted at start) on stderr. --profile FILE: at exit, write
+ * on stderr (the RAM is painted at start; the deepest byte written between
+ * the end of .bss and RAMEND, scanning up from the bottom). --profile FILE: at exit, write
  * "BYTE_ADDRESS CYCLES" for every instruction executed while PB0 is high
  * (the UNO_PROBE build's fw_tick window; interrupts inside it count too).
  * The log (text, one event a line):
@@ -325,19 +326,24 @@ int main(int argc, char **argv)
             fclose(f);
     }
     if (stack_report) {
-        /* the first run of 32 painted bytes below RAMEND ends the stack */
-        int a, run = 0, lowest = avr->ramend;
-        for (a = avr->ramend; a >= 0x100; a--) {
-            if (avr->data[a] == 0xAA) {
-                if (++run == 32)
-                    break;
-            } else {
-                run = 0;
+        /* The free area runs from the end of .data + .bss up to RAMEND; the
+         * stack grows down into it from RAMEND (no heap). Scanning up from
+         * the area's bottom, the first byte that is not the paint is the
+         * deepest the stack reached (a stack byte that happened to be
+         * written as 0xAA would count as untouched: under by that much at
+         * most). A run of untouched bytes inside a deep frame (main's
+         * locals, with -flto) does not end the scan, as it would scanning
+         * down from RAMEND. */
+        int a, lowest = avr->ramend + 1;
+        int bottom = 0x100 + (int)fw.datasize + (int)fw.bsssize;
+        for (a = bottom; a <= avr->ramend; a++)
+            if (avr->data[a] != 0xAA) {
                 lowest = a;
+                break;
             }
-        }
-        fprintf(stderr, "uno_sim: stack high-water %d bytes (RAMEND 0x%X, lowest touched 0x%X)\n",
-                avr->ramend - lowest + 1, avr->ramend, lowest);
+        fprintf(stderr, "uno_sim: stack high-water %d bytes (RAMEND 0x%X, lowest touched 0x%X, "
+                "%d bytes never touched above .bss end 0x%X)\n",
+                avr->ramend - lowest + 1, avr->ramend, lowest, lowest - bottom, bottom);
     }
     return 0;
 }
