@@ -207,21 +207,27 @@ static const char *chan_name(uint8_t ch) { return ch == HAL_PWM_LEFT ? s_left : 
 
 void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
 
+/* word i of a packed ROM list */
+static const char *word_at(const char *list, uint8_t i)
+{
+    for (; i; i--)
+        while (fw_rom_byte(list++) != 0u)
+            ;
+    return list;
+}
+
+/* by exec_state (EX_IDLE ... EX_RUN), then Raw and Hold */
+static const char w_states[] FW_ROM = "Idle\0Jog\0Approach\0Run\0Raw\0Hold\0";
+
 static const char *state_name(const struct fw *fw)
 {
     const struct exec *ex = &fw->ex;
-    if (ex->held && ex->state != EX_IDLE)
-        return FW_STR("Hold");
-    switch (ex->state) {
-    case EX_MOVE:
-        return FW_STR("Jog");
-    case EX_APPROACH:
-        return FW_STR("Approach");
-    case EX_RUN:
-        return FW_STR("Run");
-    default:
-        return ex->raw ? FW_STR("Raw") : FW_STR("Idle");
-    }
+    uint8_t i = ex->state;
+    if (i == EX_IDLE && ex->raw)
+        i = 4;
+    else if (ex->held && i != EX_IDLE)
+        i = 5;
+    return word_at(w_states, i);
 }
 
 void console_status(struct fw *fw)
@@ -281,12 +287,8 @@ static uint16_t *opt_field(struct settings *s, uint8_t i)
 
 static void opt_print(struct fw *fw, uint8_t i)
 {
-    const char *name = w_opts, *fmt;
-    uint8_t k;
-    for (k = 0; k < i; k++)
-        while (fw_rom_byte(name++) != 0u)
-            ;
-    pr(fw, FW_STR(F_ROM " "), name);
+    const char *fmt;
+    pr(fw, FW_STR(F_ROM " "), word_at(w_opts, i));
     if (i <= 4u)
         fmt = FW_STR(F_DEG " deg\n");
     else if (i == OPT_TICK_HZ)
@@ -352,9 +354,7 @@ static uint8_t cmd_limits(struct fw *fw)
 /* A jog target inside the soft limits: the cone, phi_min, both travels. */
 static uint8_t pose_allowed(const struct fw *fw, int32_t phi, int32_t beta)
 {
-    return kin_in_cone(phi, beta) && phi >= (int32_t)fw->set.phi_min &&
-           kin_palm_in_range(&fw->set.cal[HAL_PWM_LEFT], kin_psi2_left(phi, beta)) &&
-           kin_palm_in_range(&fw->set.cal[HAL_PWM_RIGHT], kin_psi2_right(phi, beta));
+    return kin_in_cone(phi, beta) && phi >= (int32_t)fw->set.phi_min && kin_palms_in_range(fw->set.cal, phi, beta);
 }
 
 /* jog [rel|abs] (phi|beta <deg>)... or jog [rel|abs] left|right <deg>: the

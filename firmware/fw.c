@@ -26,8 +26,7 @@ void fw_home_pose(const struct fw *fw, int32_t *phi, int32_t *beta)
     *beta = 0;
     if (fw->st.active != ST_NONE) {
         int32_t p = fw->plan.load_phi, b = fw->plan.load_beta;
-        if (kin_in_cone(p, b) && kin_palm_in_range(&fw->set.cal[HAL_PWM_LEFT], kin_psi2_left(p, b)) &&
-            kin_palm_in_range(&fw->set.cal[HAL_PWM_RIGHT], kin_psi2_right(p, b))) {
+        if (kin_in_cone(p, b) && kin_palms_in_range(fw->set.cal, p, b)) {
             *phi = p;
             *beta = b;
         }
@@ -185,7 +184,7 @@ void fw_poll(struct fw *fw)
         report_events(fw);
     if (r->binary)
         upload_check_timeout(fw);
-    while (r->tail != r->head) {
+    for (;;) {
         uint8_t c;
         if (r->lost != r->lost_seen) {
             /* bytes were lost ahead of the ones still in the ring */
@@ -193,17 +192,14 @@ void fw_poll(struct fw *fw)
             if (!r->binary)
                 fw->con.line_err = E_RX_OVERFLOW;
         }
+        if (r->tail == r->head)
+            break;
         c = r->buf[r->tail];
         r->tail = (uint8_t)((r->tail + 1u) & (FW_RX_SIZE - 1u));
         if (r->binary)
             upload_byte(fw, c);
         else
             console_byte(fw, c);
-    }
-    if (r->lost != r->lost_seen) {
-        r->lost_seen = r->lost;
-        if (!r->binary)
-            fw->con.line_err = E_RX_OVERFLOW;
     }
     exec_poll(&fw->ex, &fw->set); /* the next move, off the tick (after the replies) */
 }

@@ -11,16 +11,24 @@ static uint16_t clamp_pulse(int32_t p)
     return (uint16_t)p;
 }
 
-int32_t kin_pulse_line(const struct servo_cal *c, int32_t psi2, uint8_t q)
+/* lo <= v <= hi */
+static uint8_t within(int32_t v, int32_t lo, int32_t hi) { return v >= lo && v <= hi; }
+
+/* base + num / den rounded to nearest (half away from zero); den != 0 */
+static int32_t add_ratio(int32_t base, int32_t num, int32_t den)
 {
-    /* |psi2 - 2 a0| (p1 - p0) 2^q < 2^31 (see kin.h) */
-    int32_t num = (psi2 - INT32_C(2) * c->a0) * ((int32_t)c->p1 - (int32_t)c->p0) * (INT32_C(1) << q);
-    int32_t den = INT32_C(2) * ((int32_t)c->a1 - (int32_t)c->a0);
     if (den < 0) {
         den = -den;
         num = -num;
     }
-    return (int32_t)c->p0 * (INT32_C(1) << q) + fw_div_round(num, den);
+    return base + fw_div_round(num, den);
+}
+
+int32_t kin_pulse_line(const struct servo_cal *c, int32_t psi2, uint8_t q)
+{
+    /* |psi2 - 2 a0| (p1 - p0) 2^q < 2^31 (see kin.h) */
+    int32_t num = (psi2 - INT32_C(2) * c->a0) * ((int32_t)c->p1 - (int32_t)c->p0) * (INT32_C(1) << q);
+    return add_ratio((int32_t)c->p0 * (INT32_C(1) << q), num, INT32_C(2) * ((int32_t)c->a1 - (int32_t)c->a0));
 }
 
 uint16_t kin_pulse(const struct servo_cal *c, int32_t psi2) { return clamp_pulse(kin_pulse_line(c, psi2, 0)); }
@@ -28,8 +36,7 @@ uint16_t kin_pulse(const struct servo_cal *c, int32_t psi2) { return clamp_pulse
 /* Does twice a palm angle map inside 500 ... 2500 us without clamping? */
 static uint8_t pulse_fits(const struct servo_cal *c, int32_t psi2)
 {
-    int32_t e = kin_pulse_line(c, psi2, 0);
-    return e >= (int32_t)KIN_PULSE_MIN && e <= (int32_t)KIN_PULSE_MAX;
+    return within(kin_pulse_line(c, psi2, 0), KIN_PULSE_MIN, KIN_PULSE_MAX);
 }
 
 int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse)
@@ -38,16 +45,17 @@ int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse)
     int32_t den = (int32_t)c->p1 - (int32_t)c->p0;
     if (den == 0)
         return c->a0;
-    if (den < 0) {
-        den = -den;
-        num = -num;
-    }
-    return (int32_t)c->a0 + fw_div_round(num, den);
+    return add_ratio(c->a0, num, den);
 }
 
 uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)
 {
-    return psi2 >= INT32_C(2) * (c->lo - KIN_PALM_TOL) && psi2 <= INT32_C(2) * (c->hi + KIN_PALM_TOL);
+    return within(psi2, INT32_C(2) * (c->lo - KIN_PALM_TOL), INT32_C(2) * (c->hi + KIN_PALM_TOL));
+}
+
+uint8_t kin_palms_in_range(const struct servo_cal *cal, int32_t phi, int32_t beta)
+{
+    return kin_palm_in_range(&cal[0], kin_psi2_left(phi, beta)) && kin_palm_in_range(&cal[1], kin_psi2_right(phi, beta));
 }
 
 uint8_t kin_in_cone(int32_t phi, int32_t beta)
@@ -61,11 +69,11 @@ uint8_t kin_in_cone(int32_t phi, int32_t beta)
 uint8_t kin_cal_check(const struct servo_cal *c)
 {
     int32_t span = (int32_t)c->a1 - (int32_t)c->a0;
-    if (c->a0 < 0 || c->a0 > KIN_PI || c->a1 < 0 || c->a1 > KIN_PI)
+    if (!within(c->a0, 0, KIN_PI) || !within(c->a1, 0, KIN_PI))
         return E_BAD_CALIBRATION;
     if (fw_abs32(span) < KIN_CAL_MIN_SPAN)
         return E_BAD_CALIBRATION;
-    if (c->p0 < KIN_PULSE_MIN || c->p0 > KIN_PULSE_MAX || c->p1 < KIN_PULSE_MIN || c->p1 > KIN_PULSE_MAX)
+    if (!within(c->p0, KIN_PULSE_MIN, KIN_PULSE_MAX) || !within(c->p1, KIN_PULSE_MIN, KIN_PULSE_MAX))
         return E_BAD_CALIBRATION;
     if (c->p0 == c->p1)
         return E_BAD_CALIBRATION;

@@ -41,6 +41,9 @@ int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse);
 
 /* Is twice a palm angle inside the servo's travel (with KIN_PALM_TOL)? */
 uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2);
+/* Are both palms of the pose (phi, beta) inside their servos' travel
+ * (kin_palm_in_range of cal[0] = left, cal[1] = right)? */
+uint8_t kin_palms_in_range(const struct servo_cal *cal, int32_t phi, int32_t beta);
 /* Is (phi, beta) inside the cone's range: 0 < phi <= pi and
  * |beta| <= beta_max(phi) + 1 unit (docs/plan-format.md), with beta_max
  * rounded to a unit first, as the Python side does? */

@@ -142,8 +142,7 @@ static uint8_t point_ok(int32_t phi, int32_t beta, const struct settings *s)
 {
     if (phi < (int32_t)s->phi_min)
         return E_PLAN_PHI_MIN;
-    if (!kin_palm_in_range(&s->cal[HAL_PWM_LEFT], kin_psi2_left(phi, beta)) ||
-        !kin_palm_in_range(&s->cal[HAL_PWM_RIGHT], kin_psi2_right(phi, beta)))
+    if (!kin_palms_in_range(s->cal, phi, beta))
         return E_PLAN_PALM_RANGE;
     return E_OK;
 }
