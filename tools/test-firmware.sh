@@ -69,8 +69,8 @@ run_logged() { # run a command into a log; show the log only when it fails
   local log=$1; shift
   if ! "$@" >"$log" 2>&1; then cat "$log" >&2; echo "test-firmware: failed: $*" >&2; exit 1; fi
 }
-# The Uno's flash/RAM budgets (issue 5) are not met yet: they are reported
-# below instead of being a failing ctest (docs/boards/uno.md).
+# The Uno's flash budget (issue 5) is not met yet (RAM is): both budgets are
+# reported below instead of being a failing ctest (docs/boards/uno.md).
 run_logged build/configure.log cmake -S . -B build "${gen[@]}" -DPALM_SANITIZE="$PALM_SANITIZE" \
   -DPALM_UNO_BUDGET_TEST=OFF
 grep -E "^-- (Unity|avr-gcc)" build/configure.log || true
