@@ -35,11 +35,14 @@ endif()
 file(GLOB PALM_UNO_CORE CONFIGURE_DEPENDS ${PALM_ROOT}/firmware/*.c)
 file(GLOB PALM_UNO_BOARD CONFIGURE_DEPENDS ${PALM_ROOT}/boards/uno/*.c)
 # For size (docs/boards/uno.md, "Budgets"): -flto, -mcall-prologues, -mrelax,
-# -mstrict-X, -fno-move-loop-invariants, -fno-gcse (-fno-inline-small-functions would save
-# ~80 bytes more, but inlines less on the tick path);
+# -mstrict-X, -fno-move-loop-invariants, -fno-gcse, and -fno-tree-dominator-opts
+# -fno-early-inlining -fno-tree-copy-prop (154 bytes together, the tick 1 cycle
+# slower; -fno-inline-small-functions would save ~10 bytes more, but inlines
+# less on the tick path);
 # platformio.ini's env:uno and env:nanoatmega328 carry the same build_flags.
 set(PALM_UNO_FLAGS -mmcu=atmega328p -DF_CPU=16000000UL -std=c99 -Os -g -Wall -Wextra -Wconversion -Werror
     -ffunction-sections -fdata-sections -flto -mcall-prologues -mrelax -mstrict-X -fno-move-loop-invariants -fno-gcse
+    -fno-tree-dominator-opts -fno-early-inlining -fno-tree-copy-prop
     -fstack-usage -I${PALM_ROOT}/firmware)
 
 foreach(variant uno uno-probe)

@@ -17,7 +17,8 @@ if [ "${1:-}" = "--by-file" ]; then
   d=$(mktemp -d)
   trap 'rm -rf "$d"' EXIT
   flags=(-mmcu=atmega328p -DF_CPU=16000000UL -std=c99 -Os -ffunction-sections -fdata-sections
-         -mcall-prologues -mrelax -mstrict-X -fno-move-loop-invariants -fno-gcse -Ifirmware)
+         -mcall-prologues -mrelax -mstrict-X -fno-move-loop-invariants -fno-gcse
+         -fno-tree-dominator-opts -fno-early-inlining -fno-tree-copy-prop -Ifirmware)
   for f in boards/uno/*.c firmware/*.c; do
     avr-gcc "${flags[@]}" -c "$f" -o "$d/$(basename "$f" .c).o"
   done
