@@ -207,21 +207,27 @@ static const char *chan_name(uint8_t ch) { return ch == HAL_PWM_LEFT ? s_left : 
 
 void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
 
+/* word i of a packed ROM list */
+static const char *word_at(const char *list, uint8_t i)
+{
+    for (; i; i--)
+        while (fw_rom_byte(list++) != 0u)
+            ;
+    return list;
+}
+
+/* by exec_state (EX_IDLE ... EX_RUN), then Raw and Hold */
+static const char w_states[] FW_ROM = "Idle\0Jog\0Approach\0Run\0Raw\0Hold\0";
+
 static const char *state_name(const struct fw *fw)
 {
     const struct exec *ex = &fw->ex;
-    if (ex->held && ex->state != EX_IDLE)
-        return FW_STR("Hold");
-    switch (ex->state) {
-    case EX_MOVE:
-        return FW_STR("Jog");
-    case EX_APPROACH:
-        return FW_STR("Approach");
-    case EX_RUN:
-        return FW_STR("Run");
-    default:
-        return ex->raw ? FW_STR("Raw") : FW_STR("Idle");
-    }
+    uint8_t i = ex->state;
+    if (i == EX_IDLE && ex->raw)
+        i = 4;
+    else if (ex->held && i != EX_IDLE)
+        i = 5;
+    return word_at(w_states, i);
 }
 
 void console_status(struct fw *fw)
@@ -281,12 +287,8 @@ static uint16_t *opt_field(struct settings *s, uint8_t i)
 
 static void opt_print(struct fw *fw, uint8_t i)
 {
-    const char *name = w_opts, *fmt;
-    uint8_t k;
-    for (k = 0; k < i; k++)
-        while (fw_rom_byte(name++) != 0u)
-            ;
-    pr(fw, FW_STR(F_ROM " "), name);
+    const char *fmt;
+    pr(fw, FW_STR(F_ROM " "), word_at(w_opts, i));
     if (i <= 4u)
         fmt = FW_STR(F_DEG " deg\n");
     else if (i == OPT_TICK_HZ)
@@ -352,9 +354,7 @@ static uint8_t cmd_limits(struct fw *fw)
 /* A jog target inside the soft limits: the cone, phi_min, both travels. */
 static uint8_t pose_allowed(const struct fw *fw, int32_t phi, int32_t beta)
 {
-    return kin_in_cone(phi, beta) && phi >= (int32_t)fw->set.phi_min &&
-           kin_palm_in_range(&fw->set.cal[HAL_PWM_LEFT], kin_psi2_left(phi, beta)) &&
-           kin_palm_in_range(&fw->set.cal[HAL_PWM_RIGHT], kin_psi2_right(phi, beta));
+    return kin_in_cone(phi, beta) && phi >= (int32_t)fw->set.phi_min && kin_palms_in_range(fw->set.cal, phi, beta);
 }
 
 /* jog [rel|abs] (phi|beta <deg>)... or jog [rel|abs] left|right <deg>: the
@@ -503,7 +503,11 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
     if (fit == E_OK)
         pr(fw, FW_STR("yes\n"));
     else
+#if FW_ERROR_TEXTS
         pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), A(fit), fw_error_text(fit));
+#else
+        pr(fw, FW_STR("no (error:" F_U ")\n"), A(fit));
+#endif
     return E_OK;
 }
 
@@ -552,6 +556,18 @@ static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+/* FW_HELP_TEXT: 1 (the default, the host) prints the help text below; 0
+ * (the Uno's default, for its 16 KB of flash) prints the command words on
+ * one line (docs/console.md). */
+#ifndef FW_HELP_TEXT
+#ifdef __AVR__
+#define FW_HELP_TEXT 0
+#else
+#define FW_HELP_TEXT 1
+#endif
+#endif
+
+#if FW_HELP_TEXT
 /* printed with pr(): "\n" ends a line (CR LF); it holds no control byte */
 static const char help_text[] FW_ROM =
     "commands (one per line; replies ok or error:<code> <text>):\n"
@@ -565,6 +581,7 @@ static const char help_text[] FW_ROM =
     "  hold | resume | stop | home | speed [percent] | limits\n"
     "  set [name value] | save    options; save stores calibration and options\n"
     "real-time: ? status, ! hold, ~ resume, Ctrl-X stop\n";
+#endif
 
 /* The commands, in the order of the switch in console_line, and the word
  * count each needs (0: the command checks its arguments itself). A line
@@ -574,6 +591,24 @@ enum { C_HELP, C_STATUS, C_JOG, C_PULSE, C_CAL, C_SAVE, C_PLAN, C_UPLOAD, C_RUN,
 static const char w_commands[] FW_ROM = "help\0status\0jog\0pulse\0cal\0save\0plan\0upload\0run\0hold\0resume\0"
                                         "stop\0home\0speed\0limits\0set\0";
 static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 1, 0};
+
+#if !FW_HELP_TEXT
+/* "commands: help status ... set; real-time: ? ! ~ ^X": the words of w_commands */
+static void help_words(struct fw *fw)
+{
+    const char *w = w_commands;
+    uint8_t c;
+    out_rom(&fw->out, FW_STR("commands:"));
+    for (;;) {
+        out_char(&fw->out, ' ');
+        while ((c = fw_rom_byte(w++)) != 0u)
+            out_char(&fw->out, (char)c);
+        if (fw_rom_byte(w) == 0u)
+            break;
+    }
+    pr(fw, FW_STR("; real-time: ? ! ~ ^X\n"));
+}
+#endif
 
 static uint8_t command(struct fw *fw, char **tok, uint8_t n)
 {
@@ -586,7 +621,11 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
         return E_UNKNOWN_COMMAND;
     switch (c) {
     case C_HELP:
+#if FW_HELP_TEXT
         pr(fw, help_text);
+#else
+        help_words(fw);
+#endif
         return E_OK;
     case C_STATUS:
         console_status(fw);
