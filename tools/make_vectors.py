@@ -31,20 +31,22 @@ from plancc.rig import THESIS_RIG  # noqa: E402
 from plancc.trajectory import sample  # noqa: E402
 
 RATE = 50.0
-# name: (part file, model, goal, start, modulo symmetry)
+# name: (part file, model, goal, start, modulo symmetry[, other PlanOptions])
 CASES = {
     "house-homing-a-left": ("parts/house.json", "thesis", "a:left", None, False),
     "house-known-a-to-e": ("parts/house.json", "robust", "e:left", "a:left", False),
     "rectangle-homing-a-left": ("parts/rectangle-3x2.json", "robust", "a:left", None, True),
     "bracket-homing-c-left": ("parts/bracket-L.json", "thesis", "c:left", None, False),
+    # a settling dwell at the loading pose: a first step of length 0 (MOVE)
+    "rectangle-homing-settle": ("parts/rectangle-3x2.json", "robust", "a:left", None, True, {"settle": 1.5}),
 }
 
 
 def build(name: str):
-    path, model, goal, start, modulo = CASES[name]
+    path, model, goal, start, modulo, *more = CASES[name]
     part = load_part(ROOT / path)
     opts = PlanOptions.thesis() if model == "thesis" else PlanOptions()
-    opts = replace(opts, modulo_symmetry=modulo)
+    opts = replace(opts, modulo_symmetry=modulo, **(more[0] if more else {}))
     rig = THESIS_RIG.in_units(part.units)
     p = Planner(part.geometry, rig, part.mu_max if part.mu_max is not None else 0.2,
                 part.restitution if part.restitution is not None else 0.1, opts)

@@ -10,6 +10,7 @@ import math
 from plancc.errors import ArgumentError, PlanccError
 
 EXIT_UNREACHABLE = 3
+DEFAULT_SETTLE = 2.0  # s at the loading pose before a calibrated homing plan's first motion
 
 
 class UnreachableGoal(PlanccError):
@@ -103,6 +104,10 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
                    help="'calibrated' (default): transitions measured in the simulated rig; "
                         "'robust': the quasistatic geometric model with safety margins; "
                         "'thesis': the thesis' purely geometric model")
+    c.add_argument("--settle", type=nonnegative_number, default=None, metavar="S",
+                   help="homing plans: hold the loading pose S seconds before the first motion, for the "
+                        f"dropped part to slide down to the hinge (default: {DEFAULT_SETTLE:g} with the "
+                        "calibrated model, else 0)")
     c.add_argument("--modulo-symmetry", action="store_true",
                    help="for a symmetric part, accept any state that looks the same as the goal")
     c.add_argument("--all-goals", action="store_true", help="plan for every goal and report each")
@@ -126,7 +131,8 @@ def _planner(args):
     if e > 1:
         raise ArgumentError("plancc", "--restitution", f"must lie in [0, 1]: {e}")
     opts = PlanOptions.thesis() if args.model == "thesis" else PlanOptions(model=args.model)
-    opts = replace(opts, modulo_symmetry=args.modulo_symmetry)
+    settle = args.settle if args.settle is not None else (DEFAULT_SETTLE if args.model == "calibrated" else 0.0)
+    opts = replace(opts, modulo_symmetry=args.modulo_symmetry, settle=settle)
     if args.model != "calibrated":
         return part, Planner(part.geometry, rig, mu_max, e, opts)
     from plancc.calibration import cache_path, cached_table, stderr_progress

@@ -55,6 +55,7 @@ class PlanOptions:
     dwell_squeeze: float = 0.1
     min_speed: float = 0.05           # slowest palm speed a plan may ask for (rad/s)
     modulo_symmetry: bool = False
+    settle: float = 0.0               # homing plans: hold the loading pose this long first (s)
 
     @staticmethod
     def thesis() -> "PlanOptions":
@@ -339,6 +340,9 @@ class Planner:
             bm = beta_max(first.phi)
             load = (first.phi, bm if start.palm == LEFT else -bm)
         out: list[PlanStep] = []
+        if start is None and self.opts.settle > 0:
+            # let a part dropped into the loading V slide down to the hinge first
+            out.append(PlanStep("MOVE", load[0], load[1], self.rig.omega_max, self.opts.settle))
         phi_prev = first.phi
         for i, info in enumerate(res.steps):
             w = info.window

@@ -299,3 +299,35 @@ def test_show_with_the_wrong_part_exits_2(capsys):
     code = main(["show", str(ROOT / "tests/vectors/house-homing-a-left.bin"), "--part",
                  str(ROOT / "parts/triangle.json")])
     assert code == 2 and "another part or rig" in capsys.readouterr().err
+
+
+def test_settle_holds_the_loading_pose_first_for_homing_plans_only():
+    from plancc.trajectory import path_at
+
+    base = planner(opts=PlanOptions.thesis())
+    settled = planner(opts=replace(PlanOptions.thesis(), settle=2.0))
+    goal = State(0, LEFT)
+    a, b = base.plan(goal).plan, settled.plan(goal).plan
+    assert b.steps[0].kind == "MOVE" and b.steps[0].dwell == 2.0
+    assert (b.steps[0].phi, b.steps[0].beta) == (b.load_phi, b.load_beta)
+    assert b.steps[1:] == a.steps
+    # the cone stands still for the settle, then the plan runs as before, 2 s later
+    ts = np.linspace(0.0, 1.99, 20)
+    phi, beta = path_at(b, ts)
+    assert np.allclose(phi, b.load_phi) and np.allclose(beta, b.load_beta)
+    t2 = np.linspace(0.0, 30.0, 61)
+    assert np.allclose(np.column_stack(path_at(b, t2 + 2.0)), np.column_stack(path_at(a, t2)))
+    # it survives the plan file; known-start plans do not get it
+    assert decode_plan(encode_plan(b)).steps[0].kind == "MOVE"
+    known = settled.plan(State(4, LEFT), start=State(0, LEFT))
+    assert known.reachable and known.plan.steps[0].kind != "MOVE"
+
+
+def test_cli_settle_default_depends_on_the_model(tmp_path, capsys):
+    out = tmp_path / "p.bin"
+    assert main([str(ROOT / "parts/house.json"), "--model", "thesis", "-o", str(out)]) == 0
+    assert decode_plan(out.read_bytes()).steps[0].kind != "MOVE"
+    assert main([str(ROOT / "parts/house.json"), "--model", "thesis", "--settle", "1.5", "-o", str(out)]) == 0
+    first = decode_plan(out.read_bytes()).steps[0]
+    assert first.kind == "MOVE" and abs(first.dwell - 1.5) < 0.02
+    capsys.readouterr()
