@@ -244,6 +244,18 @@ class CalibrationTable:
         c = self.cell_at(state, direction, j)
         return None if c is None else c.action()
 
+    def cells_along(self, state: State, direction: str) -> list:
+        """cell_at for every grid point j = 0 .. count-1, in one sweep."""
+        got = self.cells.get((state, direction), {})
+        js = sorted(got)
+        out = [None] * self.count
+        for a, b in zip(js, js[1:]):
+            for j in range(a, b):
+                out[j] = got[a] if j - a <= b - j else got[b]
+        if js:
+            out[js[-1]] = got[js[-1]]
+        return out
+
     def outcome_frequencies(self, state: State, direction: str, phi: float) -> dict:
         """Outcome -> share of trials at the grid point nearest phi."""
         j = int(round((phi - self.phi_lo) / self.step))
@@ -256,8 +268,7 @@ class CalibrationTable:
         """Share of grid points (all states) whose result is certain."""
         n = ok = 0
         for (s, d) in self.cells:
-            for j in range(self.count):
-                c = self.cell_at(s, d, j)
+            for c in self.cells_along(s, d):
                 n += 1
                 ok += bool(c is not None and c.certain())
         return ok / n if n else 0.0
@@ -489,16 +500,13 @@ def calibrated_motions(table: CalibrationTable, rests: Iterable[State]) -> list[
         states = [s for s in rests if tilt_direction_from(s.palm) == d and (s, d) in table.cells]
         if not states:
             continue
+        along = {s: [None if c is None else c.action() for c in table.cells_along(s, d)] for s in states}
         prev = None
         start_j = 0
         for j in range(table.count + 1):
             act = None
             if j < table.count:
-                act = {}
-                for s in states:
-                    a = table.action(s, d, j)
-                    if a is not None:
-                        act[s] = a
+                act = {s: along[s][j] for s in states if along[s][j] is not None}
             if j == table.count or act != prev:
                 if prev:
                     lo = max(table.phi(start_j) - table.step / 2, table.phi_lo)

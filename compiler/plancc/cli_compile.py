@@ -137,14 +137,16 @@ def _planner(args):
         return part, Planner(part.geometry, rig, mu_max, e, opts)
     from plancc.calibration import cache_path, cached_table, stderr_progress
 
+    from plancc.transitions import rest_states
+
     unc = uncertainty_of(args, mu_max)
-    base = Planner(part.geometry, rig, mu_max, e, PlanOptions(modulo_symmetry=args.modulo_symmetry))
-    table, _ = cached_table(part.geometry, rig, base.rests, unc, jobs=args.jobs,
+    rests = rest_states(part.geometry)
+    table, _ = cached_table(part.geometry, rig, rests, unc, jobs=args.jobs,
                             progress=stderr_progress(f"{part.name}: calibrating"),
                             use_cache=not args.no_cache)
-    planner = Planner(part.geometry, rig, mu_max, e, opts, _share=base, calibration=table)
+    planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)
     if not args.no_cache:
-        planner.calibration_file = cache_path(part.geometry, rig, base.rests, unc)
+        planner.calibration_file = cache_path(part.geometry, rig, rests, unc)
     return part, planner
 
 

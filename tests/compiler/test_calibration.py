@@ -367,3 +367,10 @@ def test_calibrated_analysis_follows_the_table(table, tmp_path):
     f.write_text('{"format": 1}')
     with pytest.raises(ValueError, match="not a calibration table"):
         cal.load_table(f)
+
+
+def test_cells_along_is_cell_at_everywhere(table):
+    for (s, d) in table.cells:
+        along = table.cells_along(s, d)
+        assert len(along) == table.count
+        assert all(along[j] is table.cell_at(s, d, j) for j in range(table.count))
