@@ -116,6 +116,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("plancc: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (plancc ... | head): stop quietly, as other tools do
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -126,3 +126,16 @@ def test_console_script_has_no_traceback(tmp_path):
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert str(bad) in r.stderr
+
+
+def test_a_closed_output_pipe_ends_quietly_with_141():
+    """`plancc ... | head`: no traceback when the reader goes away."""
+    import sys as _sys
+
+    cmd = [_sys.executable, "-m", "plancc", "analyze", str(ROOT / "parts/house.json")]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         env={**__import__("os").environ, "PYTHONPATH": str(ROOT / "compiler")})
+    p.stdout.close()           # the reader is gone before plancc writes
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=60) == 141
+    assert "Traceback" not in err
