@@ -28,8 +28,8 @@ default). The tests pass fakes.
 Per-step diagnosis: every trial is simulated with record=True; at the end of
 each step's dwell the trace row at or just before that time is classified
 (`classify_pose`: which hull edge lies flat on which palm) and compared with
-the states the plan's own model expects after that step from that trial's
-start state (plancc.explain.propagate). The first step whose observed state
+the states the plan's own model expects after that step from the plan's
+start set (plancc.explain.propagate; `expected_after_steps`). The first step whose observed state
 is not an expected one is the trial's first divergence; the report counts,
 per step, the transitions (state before -> state after) that went wrong
 there. plancc.sim classifies only the final outcome, so this module has its
@@ -218,14 +218,32 @@ def make_setup(plan, geom, rig, rate_hz: float = DEFAULT_RATE_HZ, goal_set=None,
     from plancc.explain import plan_analysis, propagate, start_set
 
     a = plan_analysis(plan, geom, rig) if analysis is None else analysis
-    expected = {s: tuple(frozenset(e["states"]) for e in propagate(plan, a, [s]))
-                for s in start_set(plan, geom)}
+    starts = start_set(plan, geom)
+    expected = {s: expected_after_steps(plan, propagate(plan, a, starts)) for s in starts}
     segs = tr.segments(plan)
     return Setup(geom=geom, rig=rig, samples=tr.sample(plan, rate_hz),
                  goal_set=frozenset([plan.goal]) if goal_set is None else frozenset(goal_set),
                  step_kinds=tuple(s.kind for s in plan.steps),
                  step_ends=tuple(s.t_end for s in segs), expected=expected,
                  physics=physics or PhysicsSettings())
+
+
+def expected_after_steps(plan, propagated) -> tuple:
+    """The per-step expected sets of a trial, from `propagate` over the
+    plan's whole start set: a plan promises where the set goes, so a trial
+    that moves to another state of the set has not left the plan. Of a
+    homing plan (unknown start) the steps before its first tilt or squeeze
+    (the settle at the loading V) expect nothing in particular: the part
+    lies in the V, possibly touching both palms, which is no rest state."""
+    from plancc.explain import UNMODELLED
+
+    out = [frozenset(e["states"]) for e in propagated]
+    if plan.start is None:
+        for i, step in enumerate(plan.steps):
+            if step.kind != "MOVE":
+                break
+            out[i] = frozenset([UNMODELLED])
+    return tuple(out)
 
 
 def goal_set_of(plan, geom, final_expected, modulo_symmetry: bool = False) -> tuple[frozenset, str]:

@@ -39,6 +39,7 @@ CASES = {  # vector -> part
     "house-known-a-to-e": "house",
     "rectangle-homing-a-left": "rectangle-3x2",
     "bracket-homing-c-left": "bracket-L",
+    "rectangle-homing-settle": "rectangle-3x2",
 }
 
 
@@ -358,6 +359,35 @@ def test_setup_is_the_plans_trajectory(setups):
     assert set(su.expected) == set(rest_states(_part.geometry))   # unknown start: both palms
     for s, ex in su.expected.items():
         assert len(ex) == len(plan.steps) and plan.goal in ex[-1]
+
+
+def test_expected_states_are_the_start_sets(setups):
+    """A trial is judged against where the plan takes its whole start set: a
+    homing trial that moves to another state of that set has not left the plan."""
+    part, rig, plan, su = setups["bracket-homing-c-left"]
+    whole = tuple(frozenset(e["states"]) for e in propagate(plan, plan_analysis(plan, part.geometry, rig),
+                                                           start_set(plan, part.geometry)))
+    assert all(ex == whole for ex in su.expected.values())
+    # a single start's own propagation is narrower at some step: the old, per-start rule
+    one = min(su.expected)
+    own = [frozenset(e["states"]) for e in propagate(plan, plan_analysis(plan, part.geometry, rig), [one])]
+    assert any(o < w for o, w in zip(own, whole))
+
+
+def test_settle_step_expects_no_rest_state(setups):
+    """The settle at the loading V (a homing plan's leading MOVE) is unmodelled:
+    a part lying in the V against both palms there is no divergence."""
+    from plancc.explain import UNMODELLED
+
+    _part, _rig, plan, su = setups["rectangle-homing-settle"]
+    assert plan.start is None and plan.steps[0].kind == "MOVE" and plan.steps[1].kind != "MOVE"
+    for ex in su.expected.values():
+        assert ex[0] == frozenset([UNMODELLED])
+        assert UNMODELLED not in ex[1] and plan.goal in ex[-1]
+    assert vf.first_divergence((vf.JAMMED,) + tuple(min(e) for e in ex[1:]), ex) is None
+    # a known-start plan keeps its leading steps modelled
+    _p, _r, kplan, ksu = setups["house-known-a-to-e"]
+    assert all(UNMODELLED not in e for ex in ksu.expected.values() for e in ex)
 
 
 # ---------------------------------------------------------------- running and statistics
