@@ -393,6 +393,8 @@ class Planner:
         if steps is not None:
             return f"the shortest plan needs {len(steps)} motions, more than a plan file holds"
         orbit = self.orbit(goal)
+        # what counts as reaching the goal: with --modulo-symmetry, its orbit
+        target = orbit if self.opts.modulo_symmetry else frozenset([goal])
         if len(orbit) > 1 and not self.opts.modulo_symmetry:
             if self.search.search(starts, orbit) is not None:
                 others = ", ".join(s.label(names) for s in sorted(orbit) if s != goal)
@@ -402,11 +404,12 @@ class Planner:
             return (f"symmetry: the part looks the same turned by {360 // len(orbit)} deg, and even "
                     f"modulo its rotation group no plan reaches the goal")
         if self.opts.model == "calibrated":
-            thesis = self._variant("thesis").search.search(starts, frozenset([goal])) is not None
+            thesis = self._variant("thesis").search.search(starts, target) is not None
+            flag = " --modulo-symmetry" if self.opts.modulo_symmetry else ""
             return ("no plan on the calibrated transitions: in the simulated rig no sequence of "
                     "tilts brings every start state there over the declared uncertainty "
                     f"({100 * self.calibration.certain_share():.0f} % of the calibrated openings are "
-                    "certain); the thesis' model " + ("has a plan (--model thesis)" if thesis else
+                    "certain); the thesis' model " + (f"has a plan (--model thesis{flag})" if thesis else
                                                        "has none either"))
         if len(self.rule(goal)) > 1:
             rolls = ", ".join(s.label(names) for s in sorted(self.rule(goal)) if s != goal)
@@ -414,15 +417,15 @@ class Planner:
                     f"(an arrival may roll on to {rolls})")
         unstable = [s for s in self.rests if len(self.rule(s)) > 1]
         if unstable:
-            if self._variant("frictionless").search.search(starts, frozenset([goal])) is not None:
+            if self._variant("frictionless").search.search(starts, target) is not None:
                 blockers = [s for s in unstable
-                            if self._variant(s).search.search(starts, frozenset([goal])) is not None]
+                            if self._variant(s).search.search(starts, target) is not None]
                 who = blockers or unstable
                 return ("friction bound too high: at mu_max {:g} the frictionally unstable states {} "
                         "may roll on arrival; with frictionless contacts a plan exists".format(
                             self.mu_max, ", ".join(s.label(names) for s in who)))
         if self.opts.model != "thesis":
-            if self._variant("thesis").search.search(starts, frozenset([goal])) is not None:
+            if self._variant("thesis").search.search(starts, target) is not None:
                 return ("only in the thesis' geometric model (--model thesis): here the openings it "
                         "needs are too close to a breakpoint after the friction shift, above the "
                         "phi limit, or make tilts the impact bound calls unsafe")

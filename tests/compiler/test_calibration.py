@@ -20,6 +20,7 @@ from plancc.partfile import load_part
 from plancc.planner import Planner, PlanOptions
 from plancc.rig import THESIS_RIG
 from plancc.states import CW, LEFT, RIGHT, State, other_palm, tilt_direction_from
+from plancc.transitions import rest_states
 
 ROOT = Path(__file__).resolve().parents[2]
 HOUSE = load_part(ROOT / "parts/house.json")
@@ -256,6 +257,29 @@ def test_a_plan_on_the_table_replays_through_it():
     assert reached > 0
     with pytest.raises(ValueError):
         Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="calibrated"))
+
+
+def failing_simulate(geom, rig, rows, start, physics, **kw):
+    """Every tilt jams: a table with no usable opening."""
+    return FakeOutcome("jammed", None)
+
+
+def test_no_plan_reason_compares_with_the_thesis_model_on_the_same_goal_set():
+    """Modulo symmetry the thesis' model orients the rectangle (docs/results.md);
+    the reason of a calibrated failure must compare with that, not with the
+    exact goal the thesis' model cannot reach either."""
+    pytest.importorskip("plancc.sim")
+    part = load_part(ROOT / "parts/rectangle-3x2.json")
+    rig = THESIS_RIG.in_units(part.units)
+    unc = small_unc(trials=2, coarse_deg=30.0)
+    rests = rest_states(part.geometry)
+    table = cal.build_table(part.geometry, rig, rests, unc, simulate=failing_simulate, jobs=1)
+    goal = State(0, LEFT)
+    sym = Planner(part.geometry, rig, 0.2, 0.1, PlanOptions(model="calibrated", modulo_symmetry=True),
+                  calibration=table).plan(goal)
+    assert not sym.reachable
+    assert "the thesis' model has a plan (--model thesis --modulo-symmetry)" in sym.reason
+    assert Planner(part.geometry, rig, 0.2, 0.1, PlanOptions.thesis()).plan(goal).reachable is False
 
 
 # --- the real simulated rig -------------------------------------------------
