@@ -14,9 +14,9 @@ start states on its start palm into the set and leave those on P in place.
 Openings: a motion's effect on a given set is the same over a run of
 consecutive Theorem-16 intervals; the planner picks the phi in the middle of
 the run (after the friction shift of its lower end, inside the robust phi
-window) and the margin is the distance to the nearer end. Search order is
-lexicographic: largest smallest margin first, then fewest motions, so the
-result is the most robust of the shortest among the most robust plans.
+window) and the margin is the distance to the nearer end. The result is the
+most robust plan (largest smallest margin), and the shortest among those
+(`SetSearch.search`).
 """
 
 from __future__ import annotations
@@ -132,30 +132,53 @@ class SetSearch:
                 yield cur, Window(direction, lo, hi, phi, margin)
 
     def search(self, start: frozenset, goal: frozenset) -> list[Step] | None:
-        """Most robust, then shortest, plan taking every state of `start` into `goal`."""
+        """Most robust, then shortest, plan taking every state of `start` into `goal`.
+
+        Two passes: the best smallest margin M over all plans (a bottleneck
+        search), then the shortest plan whose every window has a margin of at
+        least M.
+        One pass ordered by (margin, length) would be wrong: a set reached
+        early by a long path with wide windows hides its subsets reached
+        later by short ones, though the plan's margin ends up the same."""
         start_m = self.mask(start)
         goal_m = self.mask(goal)
         if start_m & ~goal_m == 0:
             return []
+        best = self._best(start_m, goal_m, lambda length, margin: (-margin, length), -math.inf)
+        if best is None:
+            return None
+        floor = best[0] - 1e-9
+        found = self._best(start_m, goal_m, lambda length, margin: (length, -margin), floor)
+        return self._plan(found[1], start_m)
+
+    def _best(self, start_m: int, goal_m: int, key, floor: float):
+        """Best-first backchaining from the goal; `key(length, margin)` orders
+        the labels (smaller first) and must be monotone along a path, so a set
+        popped once with a label dominates every subset of it popped later.
+        Windows with a margin below `floor` are not used. Returns (margin,
+        back pointer chain) of the first complete plan, or None."""
         tie = itertools.count()
-        # entries: (-margin, length, tie, node mask or -1 for START, back pointer)
-        heap = [(-math.inf, 0, next(tie), goal_m, None)]
+        # entries: (key, tie, margin, length, node mask or -1 for START, back pointer)
+        heap = [(key(0, math.inf), next(tie), math.inf, 0, goal_m, None)]
         popped: list[int] = []
         while heap:
-            neg_margin, length, _, node, back = heapq.heappop(heap)
+            _, _, margin0, length, node, back = heapq.heappop(heap)
             if node == -1:
-                return self._plan(back, start_m)
+                return margin0, back
             if any(node & ~q == 0 for q in popped):
                 continue  # a superset was reached with a label at least as good
             popped.append(node)
             for d in ("cw", "ccw"):
                 first_ok = start_m & ~(self.palm_mask[start_palm(d)] | (node & ~self.palm_mask[start_palm(d)]))
                 for pred, w in self._runs(node, d):
-                    margin = min(-neg_margin, w.margin_deg)
+                    if w.margin_deg < floor:
+                        continue
+                    margin = min(margin0, w.margin_deg)
                     entry_back = (w, pred, node, back)
+                    k = key(length + 1, margin)
                     if first_ok == 0 and (start_m & self.palm_mask[start_palm(d)]) & ~pred == 0:
-                        heapq.heappush(heap, (-margin, length + 1, next(tie), -1, entry_back))
-                    heapq.heappush(heap, (-margin, length + 1, next(tie), pred, entry_back))
+                        heapq.heappush(heap, (k, next(tie), margin, length + 1, -1, entry_back))
+                    heapq.heappush(heap, (k, next(tie), margin, length + 1, pred, entry_back))
         return None
 
     def _plan(self, back, start_m: int) -> list[Step]:

@@ -1,0 +1,113 @@
+"""The set search (plancc.homing.SetSearch) against a plain oracle.
+
+The search promises the most robust plan (largest smallest margin), and the
+shortest among those. On random motion sets the oracle finds the same by
+brute force: for every margin threshold, a breadth-first search over the sets
+(the same backchaining rule: a step's set is the states on its start palm
+whose every outcome lies in the next set; the first step may leave the
+states on its end palm in place), without the search's pruning of subsets.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from plancc.homing import SetSearch, middle_opening, start_palm
+from plancc.states import CCW, CW, LEFT, RIGHT, State
+from plancc.transitions import Motion
+
+@st.composite
+def instances(draw):
+    n_left = draw(st.integers(2, 4))
+    n_right = draw(st.integers(1, 4))
+    left = [State(i, LEFT) for i in range(n_left)]
+    right = [State(n_left + i, RIGHT) for i in range(n_right)]
+    motions = []
+    for d, src, dst in ((CW, left, right), (CCW, right, left)):
+        cuts = sorted(draw(st.lists(st.integers(1, 59), min_size=1, max_size=8, unique=True)))
+        ends = [0] + cuts + [60]
+        for a, b in zip(ends, ends[1:]):
+            action = {}
+            for s in src:
+                kind = draw(st.integers(0, 9))
+                if kind == 0:
+                    continue                          # this state cannot make the motion
+                if kind == 1:                         # uncertain: two outcomes
+                    action[s] = frozenset(draw(st.lists(st.sampled_from(dst + src), min_size=2,
+                                                        max_size=2, unique=True)))
+                else:
+                    action[s] = frozenset([draw(st.sampled_from(dst))])
+            # openings in degrees 10..130, so margins are half the widths
+            motions.append(Motion(d, math.radians(10 + 2 * a), math.radians(10 + 2 * b), action))
+    states = left + right
+    goal = frozenset([draw(st.sampled_from(states))])
+    return states, motions, goal
+
+
+def oracle(search: SetSearch, start_m: int, goal_m: int):
+    """Best (margin, -length), or None: for each margin threshold from the
+    largest down, a breadth-first search over the sets themselves (a set is
+    visited once; no set is pruned for being a subset of another), using
+    only windows of at least that margin. The first threshold with a plan is
+    the best smallest margin; its BFS depth the shortest length at it."""
+    windows = {}
+    margins = set()
+
+    def runs(node):
+        if node not in windows:
+            windows[node] = [(d, pred, w) for d in (CW, CCW) for pred, w in search._runs(node, d)]
+            margins.update(round(w.margin_deg, 9) for _, _, w in windows[node])
+        return windows[node]
+
+    # every set reachable backwards at all, and so every margin that occurs
+    seen, todo = {goal_m}, [goal_m]
+    while todo:
+        for _, pred, _ in runs(todo.pop()):
+            if pred not in seen:
+                seen.add(pred)
+                todo.append(pred)
+    for m in sorted(margins, reverse=True):
+        level, seen, length = [goal_m], {goal_m}, 0
+        while level:
+            length += 1
+            nxt = []
+            for node in level:
+                for d, pred, w in runs(node):
+                    if round(w.margin_deg, 9) < m:
+                        continue
+                    sp = search.palm_mask[start_palm(d)]
+                    if start_m & ~(sp | (node & ~sp)) == 0 and (start_m & sp) & ~pred == 0:
+                        return (m, -length)
+                    if pred not in seen:
+                        seen.add(pred)
+                        nxt.append(pred)
+            level = nxt
+    return None
+
+
+@settings(max_examples=300, deadline=None)
+@given(instances())
+def test_search_is_the_most_robust_then_shortest(inst):
+    states, motions, goal = inst
+    search = SetSearch(states, motions, middle_opening, math.radians(10))
+    start = frozenset(states)
+    steps = search.search(start, goal)
+    start_m, goal_m = search.mask(start), search.mask(goal)
+    want = oracle(search, start_m, goal_m)
+    if start_m & ~goal_m == 0:
+        assert steps == []
+        return
+    if steps is None:
+        assert want is None
+        return
+    got = (round(min(s.window.margin_deg for s in steps), 9), -len(steps))
+    assert got == want
+    # and the plan does what it says: replayed forwards, the start set ends in the goal
+    cur = start
+    for s in steps:
+        assert s.before == cur
+        cur = s.after
+    assert cur <= goal
