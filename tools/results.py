@@ -97,6 +97,34 @@ def first_failure(run_doc: dict) -> str:
     return f"step {s['step']} {s['kind']}: {s['first_divergences']} trials; {what}"
 
 
+def calibration_summary(path: str) -> dict:
+    """Shares of the grid points of a calibration table (all states and
+    directions): certain, uncertain (several outcomes, no failure) and
+    unusable, with the failures seen at the unusable ones."""
+    sys.path.insert(0, str(ROOT / "compiler"))
+    from plancc.calibration import FAILURES, load_table
+
+    t = load_table(path)
+    n = certain = uncertain = 0
+    fails: dict = {}
+    for (s, d) in t.cells:
+        for c in t.cells_along(s, d):
+            if c is None:
+                continue
+            n += 1
+            a = c.action()
+            if a is None:
+                for k in c.counts:
+                    if k in FAILURES:
+                        fails[k] = fails.get(k, 0) + 1
+            elif c.certain():
+                certain += 1
+            else:
+                uncertain += 1
+    return {"points": n, "certain": certain, "uncertain": uncertain, "unusable": n - certain - uncertain,
+            "failures": fails, "simulations": t.simulations}
+
+
 def table(rows: list[dict]) -> list[str]:
     out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failures start |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -130,13 +158,18 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
-    rows, counts, sweeps = [], [], []
+    rows, counts, sweeps, summaries = [], [], [], []
     for part in args.parts:
         stem = Path(part).stem
         extra = ["--modulo-symmetry"] if symmetric(part) else []
         for model in args.models.split(","):
             goals, doc = goals_of(part, model, extra, out)
             counts.append((doc["part"], model, doc["reachable"], doc["total"], bool(extra)))
+            if model == "calibrated":
+                _, tdoc = goals_of(part, "thesis", extra, out)
+                cal_file = next((g["calibration_file"] for g in doc["goals"] if g.get("calibration_file")), None)
+                summaries.append((doc["part"], doc["reachable"], tdoc["reachable"], doc["total"], bool(extra),
+                                  calibration_summary(cal_file) if cal_file else None))
             for g in goals:
                 plan = out / f"{stem}-{model}-{g.replace(':', '-')}.bin"
                 r = run(plancc() + ["compile", part, "--model", model, "--goal", g, "-o", str(plan), "--json"] + extra)
@@ -161,6 +194,23 @@ def main() -> int:
              "| part | model | goals with a plan | of |", "|---|---|---|---|"]
     for name, model, k, n, sym in counts:
         lines.append(f"| {name} | {model}{' (modulo symmetry)' if sym else ''} | {k} | {n} |")
+    if summaries:
+        lines += ["", "Calibrated against the thesis' model (goals reached from an unknown start), and "
+                  "the calibration table: the share of its sampled openings (all states, both "
+                  "directions) that are certain, uncertain (several outcomes, no failure) or unusable "
+                  "(some trial failed; the failures seen there, by how many openings saw them):", "",
+                  "| part | goals, calibrated | goals, thesis' model | of | simulated tilts | certain | uncertain | unusable | failures at unusable openings |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for name, k, kt, n, sym, cs in summaries:
+            if cs is None:
+                lines.append(f"| {name}{' (modulo symmetry)' if sym else ''} | {k} | {kt} | {n} | — | — | — | — | — |")
+                continue
+            pts = cs["points"] or 1
+            fails = ", ".join(f"{k2.replace('_', ' ')} {v}" for k2, v in
+                              sorted(cs["failures"].items(), key=lambda kv: -kv[1])) or "—"
+            lines.append(f"| {name}{' (modulo symmetry)' if sym else ''} | {k} | {kt} | {n} | "
+                         f"{cs['simulations']} | {pct(cs['certain'] / pts)} | {pct(cs['uncertain'] / pts)} | "
+                         f"{pct(cs['unusable'] / pts)} | {fails} |")
     lines += ["", f"Every plan, {args.trials} trials each, μ ∈ [{args.mu.replace('..', ', ')}], e ∈ [0, 0.3], "
               f"±{args.calib_error:g}° per servo (uniform), random start state and position along the palm:", ""]
     lines += table(rows)

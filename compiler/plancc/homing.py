@@ -56,6 +56,10 @@ class Step:
 # flag says whether lo is a Lemma-9 breakpoint (not a rig limit).
 OpeningChooser = Callable[[float, float, bool], "tuple[float, float] | None"]
 
+# the margins (deg) under which a window of the calibrated model counts as
+# narrow, for the search's second criterion (SetSearch.search)
+NARROW_DEG = (1.0, 2.0, 4.0, 8.0)
+
 
 def middle_opening(lo: float, hi: float, lo_is_breakpoint: bool) -> tuple[float, float]:
     """The thesis' choice: the middle of the interval, margin = half its width."""
@@ -71,8 +75,9 @@ class SetSearch:
     """Backchaining plan search over sets of rest states for one motion set."""
 
     def __init__(self, states: list[State], motions: list[Motion], choose: OpeningChooser,
-                 rig_phi_lo: float):
+                 rig_phi_lo: float, narrow_deg: tuple = ()):
         self.states = list(states)
+        self.narrow_deg = tuple(narrow_deg)
         self.index = {s: i for i, s in enumerate(self.states)}
         self.choose = choose
         self.rig_phi_lo = rig_phi_lo
@@ -132,39 +137,60 @@ class SetSearch:
                 yield cur, Window(direction, lo, hi, phi, margin)
 
     def search(self, start: frozenset, goal: frozenset) -> list[Step] | None:
-        """Most robust, then shortest, plan taking every state of `start` into `goal`.
+        """The most robust plan taking every state of `start` into `goal`.
 
-        Two passes: the best smallest margin M over all plans (a bottleneck
-        search), then the shortest plan whose every window has a margin of at
-        least M.
-        One pass ordered by (margin, length) would be wrong: a set reached
+        Two passes. First the best smallest margin M over all plans (a
+        bottleneck search). Then, among the plans whose every window has a
+        margin of at least M, the shortest one (the shorter cycle); with
+        `narrow_deg` (the calibrated model: NARROW_DEG) first the one with
+        the fewest narrow windows, counted lexicographically: fewest windows
+        at the bottleneck (under M + 0.25 deg), then fewest under each of
+        `narrow_deg`, and then the shortest. A plan's success is about the product
+        of its steps' and a narrow window is where a step fails: in the
+        simulated rig the house plan to a:left with 7 windows of 0.5 deg
+        succeeded in 77 % of the trials, the one with 4 such windows and 4
+        more motions in 98 % (docs/results.md).
+
+        (One pass ordered by (margin, length) would be wrong: a set reached
         early by a long path with wide windows hides its subsets reached
-        later by short ones, though the plan's margin ends up the same."""
+        later by short ones, though the plan's margin ends up the same.)"""
         start_m = self.mask(start)
         goal_m = self.mask(goal)
         if start_m & ~goal_m == 0:
             return []
-        best = self._best(start_m, goal_m, lambda length, margin: (-margin, length), -math.inf)
+
+        def bottleneck(label, w):
+            return (max(label[0], -w.margin_deg), label[1] + 1)
+
+        best = self._best(start_m, goal_m, (-math.inf, 0), bottleneck, -math.inf)
         if best is None:
             return None
-        floor = best[0] - 1e-9
-        found = self._best(start_m, goal_m, lambda length, margin: (length, -margin), floor)
+        m_star = -best[0][0]
+        bins = ([m_star + 0.25] + [t for t in self.narrow_deg if t > m_star + 0.25]) if self.narrow_deg else []
+
+        def narrow_counts(label, w):
+            # (narrow counts..., motions, -smallest margin: the wider among equals)
+            return (tuple(n + (w.margin_deg < t) for n, t in zip(label, bins))
+                    + (label[-2] + 1, max(label[-1], -w.margin_deg)))
+
+        found = self._best(start_m, goal_m, (0,) * (len(bins) + 1) + (-math.inf,), narrow_counts,
+                           m_star - 1e-9)
         return self._plan(found[1], start_m)
 
-    def _best(self, start_m: int, goal_m: int, key, floor: float):
-        """Best-first backchaining from the goal; `key(length, margin)` orders
-        the labels (smaller first) and must be monotone along a path, so a set
-        popped once with a label dominates every subset of it popped later.
-        Windows with a margin below `floor` are not used. Returns (margin,
-        back pointer chain) of the first complete plan, or None."""
+    def _best(self, start_m: int, goal_m: int, label0: tuple, extend, floor: float):
+        """Best-first backchaining from the goal: labels (smaller first) start
+        at `label0` and grow by `extend(label, window)`, never decreasing
+        along a path, so a set popped once with a label dominates every subset
+        of it popped later. Windows with a margin below `floor` are not used.
+        Returns (label, back pointer chain) of the first complete plan, or None."""
         tie = itertools.count()
-        # entries: (key, tie, margin, length, node mask or -1 for START, back pointer)
-        heap = [(key(0, math.inf), next(tie), math.inf, 0, goal_m, None)]
+        # entries: (label, tie, node mask or -1 for START, back pointer)
+        heap = [(label0, next(tie), goal_m, None)]
         popped: list[int] = []
         while heap:
-            _, _, margin0, length, node, back = heapq.heappop(heap)
+            label, _, node, back = heapq.heappop(heap)
             if node == -1:
-                return margin0, back
+                return label, back
             if any(node & ~q == 0 for q in popped):
                 continue  # a superset was reached with a label at least as good
             popped.append(node)
@@ -173,12 +199,11 @@ class SetSearch:
                 for pred, w in self._runs(node, d):
                     if w.margin_deg < floor:
                         continue
-                    margin = min(margin0, w.margin_deg)
                     entry_back = (w, pred, node, back)
-                    k = key(length + 1, margin)
+                    k = extend(label, w)
                     if first_ok == 0 and (start_m & self.palm_mask[start_palm(d)]) & ~pred == 0:
-                        heapq.heappush(heap, (k, next(tie), margin, length + 1, -1, entry_back))
-                    heapq.heappush(heap, (k, next(tie), margin, length + 1, pred, entry_back))
+                        heapq.heappush(heap, (k, next(tie), -1, entry_back))
+                    heapq.heappush(heap, (k, next(tie), pred, entry_back))
         return None
 
     def _plan(self, back, start_m: int) -> list[Step]:

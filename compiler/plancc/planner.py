@@ -25,7 +25,7 @@ import numpy as np
 from plancc.analysis import Analysis, analyze
 from plancc.friction import FrictionRule, thesis_friction_rule
 from plancc.geometry import PartGeometry, mirror_edge, resting_frame
-from plancc.homing import SetSearch, Step, Window, middle_opening, start_palm
+from plancc.homing import NARROW_DEG, SetSearch, Step, Window, middle_opening, start_palm
 from plancc.planfile import Plan, Step as PlanStep, fingerprint
 from plancc.regions import ShadowCache, beta_max
 from plancc.tilting import Tilter
@@ -233,7 +233,10 @@ class Planner:
         self.motions = self._motions()
         lo, _ = rig.tilt_phi_range()
         choose = middle_opening if self.opts.model in ("thesis", "calibrated") else robust_chooser(self.opts, lo)
-        self.search = SetSearch(self.rests, self.motions, choose, lo)
+        # the calibrated margins are counted in grid steps of the calibration:
+        # fewer narrow windows first (docs/calibration.md)
+        narrow = NARROW_DEG if self.opts.model == "calibrated" else ()
+        self.search = SetSearch(self.rests, self.motions, choose, lo, narrow)
 
     # the frictionless destination of each state in each Theorem-16 interval
     def _destinations(self, direction: str, phi: float) -> dict:

@@ -111,3 +111,61 @@ def test_search_is_the_most_robust_then_shortest(inst):
         assert s.before == cur
         cur = s.after
     assert cur <= goal
+
+
+NARROW = (8.0, 16.0)
+
+
+def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
+    """The calibrated model's second pass by brute force: Dijkstra over the
+    sets themselves (no subset pruning) on the label (windows under
+    m_star + 0.25, under each of NARROW above that, motions), only windows of
+    at least m_star. Returns the best label or None."""
+    import heapq
+
+    bins = [m_star + 0.25] + [t for t in NARROW if t > m_star + 0.25]
+    heap = [((0,) * (len(bins) + 1), goal_m)]
+    done = set()
+    while heap:
+        label, node = heapq.heappop(heap)
+        if node == -1:
+            return label
+        if node in done:
+            continue
+        done.add(node)
+        for d in (CW, CCW):
+            sp = search.palm_mask[start_palm(d)]
+            for pred, w in search._runs(node, d):
+                if w.margin_deg < m_star - 1e-9:
+                    continue
+                k = tuple(n + (w.margin_deg < t) for n, t in zip(label, bins)) + (label[-1] + 1,)
+                if start_m & ~(sp | (node & ~sp)) == 0 and (start_m & sp) & ~pred == 0:
+                    heapq.heappush(heap, (k, -1))
+                heapq.heappush(heap, (k, pred))
+    return None
+
+
+@settings(max_examples=300, deadline=None)
+@given(instances())
+def test_calibrated_search_has_the_fewest_narrow_windows(inst):
+    states, motions, goal = inst
+    plain = SetSearch(states, motions, middle_opening, math.radians(10))
+    search = SetSearch(states, motions, middle_opening, math.radians(10), NARROW)
+    start = frozenset(states)
+    base, steps = plain.search(start, goal), search.search(start, goal)
+    assert (base is None) == (steps is None)
+    if not steps:
+        return
+    m_star = min(s.window.margin_deg for s in base)
+    # as robust as the plain search's plan ...
+    assert abs(min(s.window.margin_deg for s in steps) - m_star) < 1e-9
+    # ... and the fewest narrow windows, then the fewest motions
+    bins = [m_star + 0.25] + [t for t in NARROW if t > m_star + 0.25]
+    got = tuple(sum(s.window.margin_deg < t for s in steps) for t in bins) + (len(steps),)
+    assert got == oracle_narrow(search, search.mask(start), search.mask(goal), m_star)
+    assert len(steps) >= len(base)
+    cur = start
+    for s in steps:
+        assert s.before == cur
+        cur = s.after
+    assert cur <= goal
