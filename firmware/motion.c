@@ -8,77 +8,197 @@ uint32_t seg_length2(int32_t dphi, int32_t dbeta)
     return (uint32_t)(l > r ? l : r);
 }
 
-/* Bit by bit from the top: 32 steps of one 32 x 32 -> 64 product (smaller
- * on the AVR than a shift-and-subtract root on 64-bit values). */
-uint32_t isqrt64(uint64_t x)
+#if defined(__GNUC__)
+#define MOTION_NOINLINE __attribute__((noinline))
+#else
+#define MOTION_NOINLINE
+#endif
+
+/* The segment set-up's 64-bit arithmetic on 8-byte little-endian numbers
+ * in a few small byte loops (on the AVR much smaller than C's 64-bit
+ * operators and libgcc's 64-bit multiplication and division). */
+#define U64_BYTES 8u
+
+/* 16 x 16 -> 32 bits, not inlined (inlined, avr-gcc 5.4 multiplies 32 x 32) */
+static MOTION_NOINLINE uint32_t mul16(uint16_t a, uint16_t b) { return (uint32_t)a * b; }
+
+static void u64_clear(uint8_t *n)
+{
+    uint8_t i;
+    for (i = 0; i < U64_BYTES; i++)
+        n[i] = 0;
+}
+
+/* n += a * b: byte by byte (16 products of 8 x 8 bits) */
+static MOTION_NOINLINE void u64_mac(uint8_t *n, uint32_t a, uint32_t b)
+{
+    uint8_t i, j, k;
+    for (i = 0; i < 4u; i++, a >>= 8) {
+        uint32_t bb = b;
+        for (j = i; j < (uint8_t)(i + 4u); j++, bb >>= 8) {
+            uint16_t c = (uint16_t)((uint16_t)(uint8_t)a * (uint8_t)bb);
+            for (k = j; c != 0u && k < U64_BYTES; k++) {
+                c = (uint16_t)(c + n[k]);
+                n[k] = (uint8_t)c;
+                c >>= 8;
+            }
+        }
+    }
+}
+
+/* the 64-bit number as (hi, lo) and back */
+static uint32_t u64_word(const uint8_t *n)
+{
+    return (uint32_t)n[0] | ((uint32_t)n[1] << 8) | ((uint32_t)n[2] << 16) | ((uint32_t)n[3] << 24);
+}
+
+/* n = floor(n / d) for d > 0, returned saturated to 32 bits: shift and
+ * subtract on 32-bit halves, the quotient shifted into n as the dividend
+ * leaves it (leading zero bytes skipped) */
+static MOTION_NOINLINE uint32_t u64_div(uint8_t *n, uint32_t d)
+{
+    uint32_t hi = u64_word(n + 4), lo = u64_word(n), r = 0;
+    uint8_t i = 64, c;
+    while (i > 8u && hi < UINT32_C(0x1000000)) {
+        hi = (hi << 8) | (lo >> 24);
+        lo <<= 8;
+        i = (uint8_t)(i - 8u);
+    }
+    while (i--) {
+        /* (c r) = 2 r + the top bit of hi; (hi lo) shifted left */
+        c = (int32_t)r < 0;
+        r <<= 1;
+        if ((int32_t)hi < 0)
+            r |= 1u;
+        hi <<= 1;
+        if ((int32_t)lo < 0)
+            hi |= 1u;
+        lo <<= 1;
+        if (c || r >= d) {
+            r -= d;
+            lo |= 1u;
+        }
+    }
+    for (i = 0; i < 4u; i++) {
+        n[i] = (uint8_t)lo;
+        n[i + 4u] = (uint8_t)hi;
+        lo >>= 8;
+        hi >>= 8;
+    }
+    return u64_word(n + 4) ? UINT32_C(0xFFFFFFFF) : u64_word(n);
+}
+
+/* n = floor((n + c + a b) / d), saturated to 32 bits */
+static MOTION_NOINLINE uint32_t u64_muldiv(uint8_t *n, uint32_t a, uint32_t b, uint32_t c, uint32_t d)
+{
+    u64_mac(n, c, 1u);
+    u64_mac(n, a, b);
+    return u64_div(n, d);
+}
+
+/* the same from n = 0 */
+static MOTION_NOINLINE uint32_t muldiv(uint8_t *n, uint32_t a, uint32_t b, uint32_t c, uint32_t d)
+{
+    u64_clear(n);
+    return u64_muldiv(n, a, b, c, d);
+}
+
+/* the sign of t (t + e) - x (-1, 0, 1), for e 0 or 1 */
+static MOTION_NOINLINE int8_t sq_cmp(const uint8_t *x, uint32_t t, uint8_t e)
+{
+    uint8_t sq[U64_BYTES], i = U64_BYTES;
+    u64_clear(sq);
+    u64_mac(sq, t, t + e);
+    while (i--)
+        if (sq[i] != x[i])
+            return sq[i] < x[i] ? -1 : 1;
+    return 0;
+}
+
+/* floor(sqrt(x)) rounded to nearest, bit by bit from the top */
+static uint32_t u64_isqrt(const uint8_t *x)
 {
     uint32_t r = 0, bit = UINT32_C(0x80000000), t;
     do {
         t = r | bit;
-        if ((uint64_t)t * t <= x)
+        if (sq_cmp(x, t, 0) <= 0)
             r = t;
         bit >>= 1;
     } while (bit != 0u);
-    /* r = floor(sqrt(x)); round to nearest: x - r^2 > r means sqrt(x) > r + 1/2 */
-    if (x - (uint64_t)r * r > r)
+    /* round to nearest: x - r^2 > r means sqrt(x) > r + 1/2, i.e.
+     * r (r + 1) < x */
+    if (r != UINT32_C(0xFFFFFFFF) && sq_cmp(x, r, 1) < 0)
         r++;
     return r;
 }
 
+uint32_t isqrt64(uint64_t x)
+{
+    uint8_t n[U64_BYTES], i;
+    for (i = 0; i < U64_BYTES; i++, x >>= 8)
+        n[i] = (uint8_t)x;
+    return u64_isqrt(n);
+}
+
 uint32_t seg_recip(uint32_t t, uint16_t *lo)
 {
-    uint64_t r = t == 0u ? 0u : UINT64_C(0xFFFFFFFFFFFF) / t;
-    *lo = (uint16_t)r;
-    return (uint32_t)(r >> 16);
+    uint8_t n[U64_BYTES];
+    if (t == 0u) {
+        *lo = 0;
+        return 0;
+    }
+    muldiv(n, UINT32_C(0xFFFFFFFF), UINT32_C(0x10000), UINT32_C(0xFFFF), t); /* 2^48 - 1 */
+    *lo = (uint16_t)u64_word(n);
+    return (u64_word(n) >> 16) | (u64_word(n + 4) << 16);
 }
 
-/* (n + d / 2) / d, the rounding division of seg_setup: one function, not
- * four inlined 64-bit divisions (smaller on the AVR) */
-#if defined(__GNUC__)
-__attribute__((noinline))
-#endif
-static uint64_t rdiv64(uint64_t n, uint64_t d)
-{
-    return (n + d / 2u) / d;
-}
-
+/* The profile of docs/plan-format.md with v = 20 omega and a = 20 accel (in
+ * 0.5e-4 rad), D = d: ramp v/a and T = D/v + v/a (trapezoid, D a >= v^2), or
+ * ramp sqrt(D/a) and T = 2 sqrt(D/a) (triangle), each rounded to the
+ * nearest us, and u_a = v^2 / (2 a D) rounded. Each rounding division
+ * (n + floor(m/2)) / m is computed with the common factor of n and m
+ * (400, 40 or 20: even) cancelled, which gives the same quotient. For the
+ * cone's segments, d < 2^17. */
 uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
                   uint16_t omega, uint16_t accel)
 {
-    /* Work in 0.5e-4 rad: a palm speed of 1e-3 rad/s is 20 of those per s. */
     uint32_t d = seg_length2(phi1 - phi0, beta1 - beta0);
-    uint32_t v = (uint32_t)omega * 20u, a = (uint32_t)accel * 20u;
-    uint64_t da = (uint64_t)d * a, vv = (uint64_t)v * v, tt, ta;
+    uint32_t p = mul16(omega, accel), ta, tt;
+    uint8_t n[U64_BYTES];
     g->phi0 = phi0;
     g->beta0 = beta0;
     g->dphi = phi1 - phi0;
     g->dbeta = beta1 - beta0;
     g->u_a = Q16_ONE / 2u;
-    if (da == 0u || v == 0u) {
+    if (d == 0u || p == 0u) {
         g->t_a = g->t_c = g->t_total = 0;
         return 0;
     }
-    if (da >= vv) {
-        /* trapezoid: ramp v/a, cruise; T = D/v + v/a */
-        uint32_t ua;
-        ta = rdiv64((uint64_t)omega * 1000000u, accel);
-        tt = rdiv64((da + vv) * 1000000u, (uint64_t)v * a);
-        /* u_a = (v^2 / 2a) / D */
-        ua = (uint32_t)rdiv64(vv << 16, 2u * da);
+    if (d >= muldiv(n, mul16(20u, omega), omega, accel - 1u, accel)) {
+        /* trapezoid (d accel >= 20 omega^2): ta = omega 1e6 / accel,
+         * T = (50000 d accel + 1e6 omega^2) / (omega accel) */
+        uint32_t ua, w = mul16(1000u, omega);
+        ta = muldiv(n, omega, UINT32_C(1000000), accel / 2u, accel);
+        u64_clear(n);
+        u64_mac(n, w, w);
+        tt = u64_muldiv(n, mul16(50000u, accel), d, p / 2u, p);
+        /* u_a = 655360 omega^2 / (d accel), divided by accel, then by d */
+        ua = muldiv(n, mul16(10240u, omega), mul16(64u, omega), (d >> 1) * accel + (d & 1u) * (accel >> 1u), accel) / d;
         if (ua < Q16_ONE / 2u)
             g->u_a = ua;
     } else {
-        /* triangle: ramp sqrt(D/a), T = 2 sqrt(D/a) */
-        ta = isqrt64(rdiv64((uint64_t)d * UINT64_C(1000000000000), a));
+        /* triangle: ta = sqrt(5e10 d / accel) */
+        muldiv(n, UINT32_C(15625) * d, UINT32_C(3200000), accel / 2u, accel);
+        ta = u64_isqrt(n);
         tt = 2u * ta;
     }
     if (tt > SEG_MAX_US)
         return 1;
     if (tt < 2u * ta) /* the trapezoid's roundings */
         tt = 2u * ta;
-    g->t_c = (uint32_t)(tt - 2u * ta);
-    g->t_a = (uint32_t)ta;
-    g->t_total = (uint32_t)tt;
+    g->t_c = tt - 2u * ta;
+    g->t_a = ta;
+    g->t_total = tt;
     return 0;
 }
 
