@@ -47,10 +47,8 @@ static inline void fw_put_u32(uint8_t *p, uint32_t v)
 
 static inline int32_t fw_abs32(int32_t x) { return x < 0 ? -x : x; }
 
-/* Round-to-nearest signed division, half away from zero; d > 0. */
-static inline int32_t fw_div_round(int32_t n, int32_t d)
-{
-    return n >= 0 ? (n + d / 2) / d : -((-n + d / 2) / d);
-}
+/* Round-to-nearest signed division, half away from zero; d > 0 (kin.c:
+ * one copy, not inlined, is smaller on the AVR). */
+int32_t fw_div_round(int32_t n, int32_t d);
 
 #endif

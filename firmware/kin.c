@@ -2,6 +2,12 @@
 #include "errors.h"
 #include "fw_port.h"
 
+#if defined(__GNUC__)
+#define KIN_NOINLINE __attribute__((noinline))
+#else
+#define KIN_NOINLINE
+#endif
+
 static uint16_t clamp_pulse(int32_t p)
 {
     if (p < (int32_t)KIN_PULSE_MIN)
@@ -11,24 +17,34 @@ static uint16_t clamp_pulse(int32_t p)
     return (uint16_t)p;
 }
 
+KIN_NOINLINE int32_t fw_div_round(int32_t n, int32_t d)
+{
+    uint32_t m = (uint32_t)fw_abs32(n), q = (m + (uint32_t)d / 2u) / (uint32_t)d;
+    return n < 0 ? -(int32_t)q : (int32_t)q;
+}
+
 /* lo <= v <= hi */
 static uint8_t within(int32_t v, int32_t lo, int32_t hi) { return v >= lo && v <= hi; }
 
-/* base + num / den rounded to nearest (half away from zero); den != 0 */
-static int32_t add_ratio(int32_t base, int32_t num, int32_t den)
+/* The line through (x0, y0) and (x1, y1) at x, rounded to nearest (half
+ * away from zero): y0 + (x - x0) (y1 - y0) / (x1 - x0); y0 when x1 = x0.
+ * One function for the calibration line and its inverse. */
+static KIN_NOINLINE int32_t line_at(int32_t x, int32_t x0, int32_t x1, int32_t y0, int32_t y1)
 {
+    int32_t num = (x - x0) * (y1 - y0), den = x1 - x0;
+    if (den == 0)
+        return y0;
     if (den < 0) {
         den = -den;
         num = -num;
     }
-    return base + fw_div_round(num, den);
+    return y0 + fw_div_round(num, den);
 }
 
 int32_t kin_pulse_line(const struct servo_cal *c, int32_t psi2, uint8_t q)
 {
     /* |psi2 - 2 a0| (p1 - p0) 2^q < 2^31 (see kin.h) */
-    int32_t num = (psi2 - INT32_C(2) * c->a0) * ((int32_t)c->p1 - (int32_t)c->p0) * (INT32_C(1) << q);
-    return add_ratio((int32_t)c->p0 * (INT32_C(1) << q), num, INT32_C(2) * ((int32_t)c->a1 - (int32_t)c->a0));
+    return line_at(psi2, INT32_C(2) * c->a0, INT32_C(2) * c->a1, (int32_t)c->p0 << q, (int32_t)c->p1 << q);
 }
 
 uint16_t kin_pulse(const struct servo_cal *c, int32_t psi2) { return clamp_pulse(kin_pulse_line(c, psi2, 0)); }
@@ -41,11 +57,7 @@ static uint8_t pulse_fits(const struct servo_cal *c, int32_t psi2)
 
 int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse)
 {
-    int32_t num = ((int32_t)pulse - (int32_t)c->p0) * ((int32_t)c->a1 - (int32_t)c->a0);
-    int32_t den = (int32_t)c->p1 - (int32_t)c->p0;
-    if (den == 0)
-        return c->a0;
-    return add_ratio(c->a0, num, den);
+    return line_at(pulse, c->p0, c->p1, c->a0, c->a1);
 }
 
 uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)

@@ -182,8 +182,11 @@ uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int3
         u64_clear(n);
         u64_mac(n, w, w);
         tt = u64_muldiv(n, mul16(50000u, accel), d, p / 2u, p);
-        /* u_a = 655360 omega^2 / (d accel), divided by accel, then by d */
-        ua = muldiv(n, mul16(10240u, omega), mul16(64u, omega), (d >> 1) * accel + (d & 1u) * (accel >> 1u), accel) / d;
+        /* u_a = (1310720 omega^2 + d accel) / (2 d accel): divided by
+         * 2 accel, then by d */
+        u64_clear(n);
+        u64_mac(n, mul16(10240u, omega), mul16(128u, omega));
+        ua = u64_muldiv(n, d, accel, 0, UINT32_C(2) * accel) / d;
         if (ua < Q16_ONE / 2u)
             g->u_a = ua;
     } else {
