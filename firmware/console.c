@@ -13,6 +13,18 @@
 #include "hal.h"
 #include "kin.h"
 
+/* FW_CONSOLE_EXTRAS: 1 (the default, the host) has every command; 0 (the
+ * Uno's default, for its 16 KB of flash) leaves out `limits` (what `set`
+ * lists, on one line) and `plan info`'s report after the plan's id, slot,
+ * generation and size (docs/console.md). */
+#ifndef FW_CONSOLE_EXTRAS
+#ifdef __AVR__
+#define FW_CONSOLE_EXTRAS 0
+#else
+#define FW_CONSOLE_EXTRAS 1
+#endif
+#endif
+
 #define MAX_TOKENS 6u
 #define R_DONE 0xFFu /* the command has answered itself */
 #define NONE 0xFFu   /* lookup: not in the list */
@@ -337,6 +349,7 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+#if FW_CONSOLE_EXTRAS
 static uint8_t cmd_limits(struct fw *fw)
 {
     /* the fields in the order of opt_off */
@@ -348,6 +361,7 @@ static uint8_t cmd_limits(struct fw *fw)
     pr(fw, FW_STR(", speed " F_U "%\n"), A(fw->ex.override_pct));
     return E_OK;
 }
+#endif
 
 /* ---- motion commands -------------------------------------------------- */
 
@@ -475,11 +489,13 @@ static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
     return plan_check_limits(src, &fw->plan, &fw->set);
 }
 
+#if FW_CONSOLE_EXTRAS
 #define HDR_OFF(field, size) ((uint8_t)(offsetof(struct plan_hdr, field) | (size)))
 static const uint8_t hdr_off[] FW_ROM = {HDR_OFF(step_count, FLD_8), HDR_OFF(flags, FLD_8), HDR_OFF(start, FLD_8),
                                          HDR_OFF(goal, FLD_8),       HDR_OFF(edge_count, FLD_8), HDR_OFF(load_phi, 0),
                                          HDR_OFF(load_beta, 0),      HDR_OFF(accel, 0),        HDR_OFF(mu_max, 0)};
 typedef char plan_hdr_fields_below_64[(offsetof(struct plan_hdr, mu_max) < 64u) ? 1 : -1];
+#endif
 
 static uint8_t cmd_plan_info(struct fw *fw, char **tok)
 {
@@ -495,6 +511,7 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
     }
     pr(fw, FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U), A(h->id), A(fw->st.active),
        A(fw->st.gen[fw->st.active]), A(src.len));
+#if FW_CONSOLE_EXTRAS
     pr_fields(fw,
               FW_STR(" steps " F_U " flags " F_HEX2 " start " F_HEX2 " goal " F_HEX2 " edges " F_U
                      "\nplan: load phi " F_DEG " beta " F_DEG " deg, accel " F_MILLI " rad/s^2, mu_max " F_FIX4),
@@ -507,6 +524,9 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
         pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), A(fit), fw_error_text(fit));
 #else
         pr(fw, FW_STR("no (error:" F_U ")\n"), A(fit));
+#endif
+#else
+    out_nl(&fw->out);
 #endif
     return E_OK;
 }
@@ -587,10 +607,15 @@ static const char help_text[] FW_ROM =
  * count each needs (0: the command checks its arguments itself). A line
  * whose word count differs is an unknown command. */
 enum { C_HELP, C_STATUS, C_JOG, C_PULSE, C_CAL, C_SAVE, C_PLAN, C_UPLOAD, C_RUN, C_HOLD, C_RESUME, C_STOP, C_HOME,
-       C_SPEED, C_LIMITS, C_SET };
+       C_SPEED, C_SET, C_LIMITS };
+#if FW_CONSOLE_EXTRAS
+#define W_EXTRAS "limits\0"
+#else
+#define W_EXTRAS /* without `limits`: an unknown command */
+#endif
 static const char w_commands[] FW_ROM = "help\0status\0jog\0pulse\0cal\0save\0plan\0upload\0run\0hold\0resume\0"
-                                        "stop\0home\0speed\0limits\0set\0";
-static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 1, 0};
+                                        "stop\0home\0speed\0set\0" W_EXTRAS;
+static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 0, 1};
 
 #if !FW_HELP_TEXT
 /* "commands: help status ... set; real-time: ? ! ~ ^X": the words of w_commands */
@@ -661,8 +686,10 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
         return cmd_home(fw);
     case C_SPEED:
         return cmd_speed(fw, tok, n);
+#if FW_CONSOLE_EXTRAS
     case C_LIMITS:
         return cmd_limits(fw);
+#endif
     default:
         return cmd_set(fw, tok, n);
     }

@@ -86,10 +86,13 @@ def run_and_measure(con: Console, dev: UnoDevice, ref, cal, rate=50, timeout=120
 
 def test_console_answers(uno_console):
     c = uno_console
-    # the Uno's help is one line of command words, its errors codes only
-    # (FW_HELP_TEXT, FW_ERROR_TEXTS off: docs/boards/uno.md)
+    # the Uno's help is one line of command words, its errors codes only,
+    # and it has no `limits` (FW_HELP_TEXT, FW_ERROR_TEXTS, FW_CONSOLE_EXTRAS
+    # off: docs/boards/uno.md)
     assert c.cmd("help") == ["commands: help status jog pulse cal save plan upload run hold resume stop home speed "
-                             "limits set; real-time: ? ! ~ ^X", "ok"]
+                             "set; real-time: ? ! ~ ^X", "ok"]
+    assert c.cmd("limits") == ["error:1"]  # unknown command: `set` lists the same
+    assert c.cmd("plan info") == ["plan: none", "ok"]
     assert c.cmd("status")[0].startswith("<Idle|phi:90.00|beta:0.00|left:135.00,1850.0|right:45.00,1425.0|")
     assert c.cmd("bogus") == ["error:1"]
     assert c.cmd("x" * 100) == ["error:3"]
@@ -116,7 +119,9 @@ def test_calibrate_upload_run_matches_plancc_trajectory(uno, uno_console):
     calibrate(uno_console)
     pid = flash.flash(data, "uno-sim", ser=uno_console.ser)
     assert pid == planfile.plan_id(data)
-    assert uno_console.cmd("plan info")[0].startswith(f"plan: id {pid:08X} slot ")
+    # the Uno's `plan info` is its first line only (FW_CONSOLE_EXTRAS off)
+    assert re.fullmatch(f"plan: id {pid:08X} slot [01] gen [0-9]+ bytes {len(data)}",
+                        uno_console.cmd("plan info")[0])
     worst = run_and_measure(uno_console, uno, ref, TEST_CAL)
     print(f"worst pulse error {worst:.3f} us over {len(ref)} frames")
 
