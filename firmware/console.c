@@ -454,6 +454,7 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
     if (n == 3u && (sub == 3u || sub == 4u)) {
         int32_t a;
         struct servo_cal cal;
+        uint16_t *w = (uint16_t *)(void *)&cal; /* a0, a1, p0, p1: words 0 ... 3 */
         ch = (uint8_t)(sub - 3u);
         cal = fw->set.cal[ch];
         if (!parse_angle(tok[2], &a) || a < 0 || a > KIN_PI)
@@ -462,13 +463,9 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
             return E_BUSY;
         /* the two-point method: this pulse is the palm angle a; it replaces
          * the stored point nearer in angle */
-        if (fw_abs32(a - cal.a0) <= fw_abs32(a - cal.a1)) {
-            cal.a0 = (int16_t)a;
-            cal.p0 = fw->ex.pulse[ch];
-        } else {
-            cal.a1 = (int16_t)a;
-            cal.p1 = fw->ex.pulse[ch];
-        }
+        c = fw_abs32(a - cal.a0) > fw_abs32(a - cal.a1);
+        w[c] = (uint16_t)a;
+        w[2u + c] = fw->ex.pulse[ch];
         if (kin_cal_check(&cal) != E_OK)
             return E_BAD_CALIBRATION;
         fw->set.cal[ch] = cal;

@@ -26,12 +26,28 @@ KIN_NOINLINE int32_t fw_div_round(int32_t n, int32_t d)
 /* lo <= v <= hi */
 static uint8_t within(int32_t v, int32_t lo, int32_t hi) { return v >= lo && v <= hi; }
 
-/* The line through (x0, y0) and (x1, y1) at x, rounded to nearest (half
- * away from zero): y0 + (x - x0) (y1 - y0) / (x1 - x0); y0 when x1 = x0.
- * One function for the calibration line and its inverse. */
-static KIN_NOINLINE int32_t line_at(int32_t x, int32_t x0, int32_t x1, int32_t y0, int32_t y1)
+/* The calibration line at x, rounded to nearest (half away from zero):
+ * y0 + (x - x0) (y1 - y0) / (x1 - x0), y0 when x1 = x0; through (2 a0,
+ * p0 2^q) and (2 a1, p1 2^q) (twice a palm angle to a pulse), or with
+ * q = LINE_INVERSE through (p0, a0) and (p1, a1) (a pulse to a palm angle).
+ * One function for the line and its inverse. */
+#define LINE_INVERSE 0xFFu
+static KIN_NOINLINE int32_t line_at(const struct servo_cal *c, int32_t x, uint8_t q)
 {
-    int32_t num = (x - x0) * (y1 - y0), den = x1 - x0;
+    int32_t x0, x1, y0, y1, num, den;
+    if (q == LINE_INVERSE) {
+        x0 = c->p0;
+        x1 = c->p1;
+        y0 = c->a0;
+        y1 = c->a1;
+    } else {
+        x0 = INT32_C(2) * c->a0;
+        x1 = INT32_C(2) * c->a1;
+        y0 = (int32_t)c->p0 << q;
+        y1 = (int32_t)c->p1 << q;
+    }
+    num = (x - x0) * (y1 - y0);
+    den = x1 - x0;
     if (den == 0)
         return y0;
     if (den < 0) {
@@ -44,7 +60,7 @@ static KIN_NOINLINE int32_t line_at(int32_t x, int32_t x0, int32_t x1, int32_t y
 int32_t kin_pulse_line(const struct servo_cal *c, int32_t psi2, uint8_t q)
 {
     /* |psi2 - 2 a0| (p1 - p0) 2^q < 2^31 (see kin.h) */
-    return line_at(psi2, INT32_C(2) * c->a0, INT32_C(2) * c->a1, (int32_t)c->p0 << q, (int32_t)c->p1 << q);
+    return line_at(c, psi2, q);
 }
 
 uint16_t kin_pulse(const struct servo_cal *c, int32_t psi2) { return clamp_pulse(kin_pulse_line(c, psi2, 0)); }
@@ -57,7 +73,7 @@ static uint8_t pulse_fits(const struct servo_cal *c, int32_t psi2)
 
 int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse)
 {
-    return line_at(pulse, c->p0, c->p1, c->a0, c->a1);
+    return line_at(c, pulse, LINE_INVERSE);
 }
 
 uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)
