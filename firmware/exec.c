@@ -72,17 +72,24 @@ static EXEC_NOINLINE void prepare_pulses(struct move *m, const struct settings *
     }
 }
 
-static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
-                         uint16_t omega, uint16_t accel, uint32_t hold_us, const struct settings *s)
+/* A move from the start already in m->seg (phi0, beta0) to (phi1, beta1). */
+static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi1, int32_t beta1, uint16_t omega, uint16_t accel,
+                                       uint32_t hold_us, const struct settings *s)
 {
-    if (seg_setup(&m->seg, phi0, beta0, phi1, beta1, omega, accel) != 0u) {
+    struct seg *g = &m->seg;
+    g->dphi = phi1 - g->phi0;
+    g->dbeta = beta1 - g->beta0;
+    if (seg_profile(g, omega, accel) != 0u) {
         /* cannot happen for checked plans; jog speeds are >= 1e-3 rad/s
          * and jogs shorter than pi: jump rather than hang */
-        seg_setup(&m->seg, phi1, beta1, phi1, beta1, omega, accel);
+        g->phi0 = phi1;
+        g->beta0 = beta1;
+        g->dphi = g->dbeta = 0;
+        seg_profile(g, omega, accel);
     }
     m->hold_us = hold_us;
-    m->r_a = seg_recip(m->seg.t_a, &m->rf_a);
-    m->r_c = seg_recip(m->seg.t_c, &m->rf_c);
+    m->r_a = seg_recip(g->t_a, &m->rf_a);
+    m->r_c = seg_recip(g->t_c, &m->rf_c);
     prepare_pulses(m, s);
 }
 
@@ -272,17 +279,20 @@ void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings
     compute_pulses(ex, s);
 }
 
-/* A new current move from the pose, at its start. */
 /* A move at the jog speed from the pose to (phi1, beta1), then hold_us:
  * the current move, in `state`. */
 static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi1, int32_t beta1, uint32_t hold_us,
                                      const struct settings *s)
 {
+    struct move *m;
     if (ex->state == EX_IDLE)
         rate_at_goal(ex);
     exec_sync_pose(ex);
     ex->next_ok = 0;
-    prepare_move(cur_mv(ex), ex->phi, ex->beta, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s);
+    m = cur_mv(ex);
+    m->seg.phi0 = ex->phi;
+    m->seg.beta0 = ex->beta;
+    prepare_move(m, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s);
     ex->pose_known = 1;
     ex->raw = 0;
     ex->state = state;
@@ -326,10 +336,10 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
 static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings *s)
 {
     struct plan_step st;
+    struct move *m = &ex->mv[ex->cur ^ 1u];
     uint16_t accel = ex->accel;
     uint32_t hold;
-    int32_t phi, beta;
-    seg_at(&cur_mv(ex)->seg, Q16_ONE, &phi, &beta); /* where the current move ends */
+    seg_at(&cur_mv(ex)->seg, Q16_ONE, &m->seg.phi0, &m->seg.beta0); /* where the current move ends */
     if (ex->state == EX_APPROACH || (ex->state == EX_RUN && (uint8_t)(ex->step + 1u) < ex->step_count)) {
         /* a plan step: the first after the approach */
         plan_read_step(&ex->plan, ex->state == EX_APPROACH ? 0u : (uint8_t)(ex->step + 1u), &st);
@@ -340,11 +350,11 @@ static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings
         st.beta = ex->load_beta;
         st.omega = s->jog_omega;
         accel = s->jog_accel;
-        hold = approach_hold(ex, phi, beta);
+        hold = approach_hold(ex, m->seg.phi0, m->seg.beta0);
     } else {
         return 0;
     }
-    prepare_move(&ex->mv[ex->cur ^ 1u], phi, beta, st.phi, st.beta, st.omega, accel, hold, s);
+    prepare_move(m, st.phi, st.beta, st.omega, accel, hold, s);
     return 1;
 }
 

@@ -162,13 +162,18 @@ uint32_t seg_recip(uint32_t t, uint16_t *lo)
 uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
                   uint16_t omega, uint16_t accel)
 {
-    uint32_t d = seg_length2(phi1 - phi0, beta1 - beta0);
-    uint32_t p = mul16(omega, accel), ta, tt;
-    uint8_t n[U64_BYTES];
     g->phi0 = phi0;
     g->beta0 = beta0;
     g->dphi = phi1 - phi0;
     g->dbeta = beta1 - beta0;
+    return seg_profile(g, omega, accel);
+}
+
+uint8_t seg_profile(struct seg *g, uint16_t omega, uint16_t accel)
+{
+    uint32_t d = seg_length2(g->dphi, g->dbeta);
+    uint32_t p = mul16(omega, accel), ta, tt;
+    uint8_t n[U64_BYTES];
     g->u_a = Q16_ONE / 2u;
     if (d == 0u || p == 0u) {
         g->t_a = g->t_c = g->t_total = 0;

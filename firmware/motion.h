@@ -32,6 +32,10 @@ uint32_t seg_length2(int32_t dphi, int32_t dbeta);
 uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
                   uint16_t omega, uint16_t accel);
 
+/* The same for a segment whose start and change (phi0, beta0, dphi,
+ * dbeta) are set already. */
+uint8_t seg_profile(struct seg *g, uint16_t omega, uint16_t accel);
+
 /* R = floor((2^48 - 1) / t), the reciprocal of a phase of t us (0 for t = 0),
  * as R / 2^16 (returned) and R mod 2^16 (*lo). */
 uint32_t seg_recip(uint32_t t, uint16_t *lo);
