@@ -475,11 +475,11 @@ static EXEC_NOINLINE void sync_uptime(struct exec *ex)
 {
     while (ex->ticks_seen != ex->ticks) {
         ex->ticks_seen++;
-        ex->uptime_ms += ex->tick_ms_part;
-        ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us_part);
-        if (ex->uptime_us >= 1000u) {
-            ex->uptime_us = (uint16_t)(ex->uptime_us - 1000u);
-            ex->uptime_ms++;
+        ex->uptime.ms += ex->tick_ms_part;
+        ex->uptime.us = (uint16_t)(ex->uptime.us + ex->tick_us_part);
+        if (ex->uptime.us >= 1000u) {
+            ex->uptime.us = (uint16_t)(ex->uptime.us - 1000u);
+            ex->uptime.ms++;
         }
     }
 }
@@ -489,13 +489,8 @@ static EXEC_NOINLINE void note_event(struct exec *ex, uint8_t ev)
     sync_uptime(ex);
     ex->events |= ev;
     ex->ev_run = ex->run_no;
-    if (ev == EXEC_EV_RUN_START) {
-        ex->ev_start_ms = ex->uptime_ms;
-        ex->ev_start_us = ex->uptime_us;
-    } else if (ev == EXEC_EV_RUN_DONE) {
-        ex->ev_done_ms = ex->uptime_ms;
-        ex->ev_done_us = ex->uptime_us;
-    }
+    if (ev != EXEC_EV_MOVE_DONE)
+        ex->ev_t[ev == EXEC_EV_RUN_START] = ex->uptime;
 }
 
 /* Switch to the move that follows (prepared by exec_poll, or now); 0 when

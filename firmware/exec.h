@@ -61,6 +61,12 @@ struct move {
 #define EXEC_PH_DWELL 3u
 #define EXEC_PH_END 4u
 
+/* A time since boot on the tick clock: ms and the us within the ms. */
+struct exec_time {
+    uint32_t ms;
+    uint16_t us;
+};
+
 struct exec {
     /* what the tick reads and writes first: within 64 bytes of the start,
      * where the AVR reaches a field with one displacement load */
@@ -87,8 +93,7 @@ struct exec {
     uint16_t rate;        /* motion clock rate, EXEC_RATE_ONE = real time */
     uint16_t rate_goal;   /* where the rate ramps to: 0 when held, else the override */
     uint16_t ticks_seen;  /* ticks counted into the uptime */
-    uint32_t uptime_ms;   /* time since boot, from the ticks (brought up to date by exec_sync) */
-    uint16_t uptime_us;   /* sub-millisecond part */
+    struct exec_time uptime; /* time since boot, from the ticks (brought up to date by exec_sync) */
     uint16_t tick_ms_part; /* tick_us / 1000 and tick_us % 1000, for the uptime */
     uint16_t tick_us_part;
     uint8_t held;         /* hold requested (rate going or gone to 0) */
@@ -114,10 +119,7 @@ struct exec {
     int16_t load_beta;
     uint16_t runs_total;  /* 0: forever */
     uint16_t run_no;      /* 1-based number of the run in progress */
-    uint32_t ev_start_ms; /* time of the last run start (uptime) */
-    uint16_t ev_start_us;
-    uint32_t ev_done_ms;  /* time of the last run end */
-    uint16_t ev_done_us;
+    struct exec_time ev_t[2]; /* uptime of the last run end [0] and start [1] */
     uint16_t ev_run;      /* run number of the last run start / end */
     struct move mv[2];    /* the current move and the next one (exec_poll prepares it) */
 };

@@ -112,10 +112,11 @@ static void console_byte(struct fw *fw, uint8_t c)
 }
 
 /* ms.uuu */
-static void out_time(struct out *o, uint32_t ms, uint16_t us)
+static void out_time(struct out *o, const struct exec_time *t)
 {
     uint8_t i;
-    out_u32(o, ms);
+    uint16_t us = t->us;
+    out_u32(o, t->ms);
     out_char(o, '.');
     for (i = 0; i < 3u; i++) {
         out_char(o, (char)('0' + us / 100u));
@@ -129,25 +130,18 @@ static void report_events(struct fw *fw)
     struct out *o = &fw->out;
     uint8_t ev = ex->events;
     uint8_t i;
-    if (!(ev & (EXEC_EV_RUN_START | EXEC_EV_RUN_DONE))) {
-        ex->events = 0;
-        return;
-    }
     ex->events = 0;
-    /* in time order: a run that ended before the next one started */
+    /* in time order: a run that ended (ev_t[0]) before the next one
+     * started (ev_t[1]) */
     for (i = 0; i < 2u; i++) {
-        uint8_t which = i == 0u ? EXEC_EV_RUN_DONE : EXEC_EV_RUN_START;
-        if (!(ev & which))
+        if (!(ev & (i == 0u ? EXEC_EV_RUN_DONE : EXEC_EV_RUN_START)))
             continue;
-        out_rom(o, which == EXEC_EV_RUN_DONE ? FW_STR("[run done plan:") : FW_STR("[run start plan:"));
+        out_rom(o, i == 0u ? FW_STR("[run done plan:") : FW_STR("[run start plan:"));
         out_hex(o, ex->plan_id, 8);
         out_rom(o, FW_STR(" run:"));
-        out_u32(o, which == EXEC_EV_RUN_DONE && (ev & EXEC_EV_RUN_START) ? (uint32_t)ex->ev_run - 1u : ex->ev_run);
+        out_u32(o, i == 0u && (ev & EXEC_EV_RUN_START) ? (uint32_t)ex->ev_run - 1u : ex->ev_run);
         out_rom(o, FW_STR(" t_ms:"));
-        if (which == EXEC_EV_RUN_DONE)
-            out_time(o, ex->ev_done_ms, ex->ev_done_us);
-        else
-            out_time(o, ex->ev_start_ms, ex->ev_start_us);
+        out_time(o, &ex->ev_t[i]);
         out_char(o, ']');
         out_nl(o);
     }

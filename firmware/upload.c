@@ -69,13 +69,13 @@ void upload_begin_mode(struct fw *fw)
     u->have_reply = 0;
     u->received = 0;
     u->total = 0;
-    u->last_ms = fw->ex.uptime_ms;
+    u->last_ms = fw->ex.uptime.ms;
     fw->rx.binary = 1;
 }
 
 void upload_check_timeout(struct fw *fw)
 {
-    if (fw->rx.binary && (uint32_t)(fw->ex.uptime_ms - fw->up.last_ms) > UP_TIMEOUT_MS) {
+    if (fw->rx.binary && (uint32_t)(fw->ex.uptime.ms - fw->up.last_ms) > UP_TIMEOUT_MS) {
         leave(fw);
         out_rom(&fw->out, FW_STR("[upload timeout]"));
         out_nl(&fw->out);
@@ -122,7 +122,7 @@ static void handle_frame(struct fw *fw)
     uint8_t err = E_OK;
     uint32_t id = 0;
 
-    u->last_ms = fw->ex.uptime_ms;
+    u->last_ms = fw->ex.uptime.ms;
     if (seq != u->expect_seq) {
         if (u->have_reply && seq == u->reply_seq)
             send_reply(fw); /* a duplicate: our reply was lost */
