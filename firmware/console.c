@@ -118,9 +118,11 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 /* ---- output ------------------------------------------------------------- */
 
 /* Control bytes of a pr() format: each prints the next argument, an int32_t
- * (cast every argument: varargs are not converted), except F_ROM, a ROM
- * string. '\n' ends the line (out_nl). Octal escapes, always three digits,
- * so that a digit after one is not taken into it. */
+ * (A(); cast every argument: varargs are not converted), except F_ROM, a
+ * ROM string, and F_US and F_U, an unsigned int (U(): 16 bits on the AVR,
+ * cheaper to pass), unless marked wide (F_UL: an int32_t). '\n' ends the
+ * line (out_nl). Octal escapes, always three digits, so that a digit after
+ * one is not taken into it. */
 #define F_DEG "\001"   /* 1e-4 rad as degrees, 2 decimals */
 #define F_DEG2 "\002"  /* twice an angle in 1e-4 rad, as degrees */
 #define F_US "\003"    /* 0.5 us units as us, 1 decimal */
@@ -130,7 +132,10 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 #define F_HEX8 "\007"  /* 8 hex digits */
 #define F_HEX2 "\010"  /* 2 hex digits */
 #define F_ROM "\011"   /* a ROM string (const char *) */
+#define F_WIDE 0x80u   /* with F_US, F_U: the argument is an int32_t */
+#define F_UL "\206"    /* F_U | F_WIDE */
 #define A(x) ((int32_t)(x))
+#define U(x) ((unsigned)(x))
 #define UNKNOWN INT32_MIN /* an angle argument (F_DEG, F_DEG2) printed as "?" */
 
 /* digits after the point of F_DEG ... F_FIX4 */
@@ -148,6 +153,8 @@ static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, 
     uint8_t c;
     while ((c = fw_rom_byte(fmt)) != 0u) {
         int32_t v;
+        uint8_t wide = c & F_WIDE;
+        c &= (uint8_t)~F_WIDE;
         fmt++;
         if (c == '\n') {
             out_nl(o);
@@ -167,6 +174,8 @@ static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, 
                     v = *(const int16_t *)f;
                 else
                     v = *(const uint16_t *)f;
+            } else if ((c == 3u || c == 6u) && !wide) {
+                v = (int32_t)va_arg(*ap, unsigned);
             } else {
                 v = va_arg(*ap, int32_t);
             }
@@ -250,15 +259,15 @@ void console_status(struct fw *fw)
     if (!ex->pose_known)
         phi = beta = l2 = r2 = UNKNOWN;
     pr(fw, FW_STR("<" F_ROM "|phi:" F_DEG "|beta:" F_DEG "|left:" F_DEG2 "," F_US "|right:" F_DEG2 "," F_US),
-       state_name(fw), phi, beta, l2, A(ex->pulse[HAL_PWM_LEFT]), r2, A(ex->pulse[HAL_PWM_RIGHT]));
+       state_name(fw), phi, beta, l2, U(ex->pulse[HAL_PWM_LEFT]), r2, U(ex->pulse[HAL_PWM_RIGHT]));
     if (have)
         pr(fw, FW_STR("|plan:" F_HEX8), A(fw->plan.id));
     else
         pr(fw, FW_STR("|plan:none"));
     pr(fw, FW_STR("|step:" F_U "/" F_U "|run:" F_U "/" F_U "|speed:" F_U ">\n"),
-       A(ex->state == EX_RUN ? ex->step + 1u : 0u), A(have ? fw->plan.step_count : 0u),
-       A(ex->state == EX_RUN || ex->state == EX_APPROACH ? ex->run_no : 0u), A(ex->runs_total),
-       A(ex->override_pct));
+       U(ex->state == EX_RUN ? ex->step + 1u : 0u), U(have ? fw->plan.step_count : 0u),
+       U(ex->state == EX_RUN || ex->state == EX_APPROACH ? ex->run_no : 0u), U(ex->runs_total),
+       U(ex->override_pct));
 }
 
 #define CAL_OFF(field) ((uint8_t)offsetof(struct servo_cal, field))
@@ -270,7 +279,7 @@ static void cal_line(struct fw *fw, uint8_t ch)
     pr(fw, FW_STR("cal " F_ROM ": "), chan_name(ch));
     pr_fields(fw, FW_STR(F_DEG " deg = " F_US " us, " F_DEG " deg = " F_US " us, travel " F_DEG ".." F_DEG " deg ("), c,
               cal_off);
-    pr(fw, FW_STR(F_US ".." F_US " us)\n"), A(kin_pulse(c, INT32_C(2) * c->lo)), A(kin_pulse(c, INT32_C(2) * c->hi)));
+    pr(fw, FW_STR(F_US ".." F_US " us)\n"), U(kin_pulse(c, INT32_C(2) * c->lo)), U(kin_pulse(c, INT32_C(2) * c->hi)));
 }
 
 static void cal_lines(struct fw *fw)
@@ -358,7 +367,7 @@ static uint8_t cmd_limits(struct fw *fw)
                      " deg, omega <= " F_MILLI " rad/s, accel <= " F_MILLI " rad/s^2, jog " F_MILLI " rad/s " F_MILLI
                      " rad/s^2, tick " F_U " Hz"),
               &fw->set, opt_off);
-    pr(fw, FW_STR(", speed " F_U "%\n"), A(fw->ex.override_pct));
+    pr(fw, FW_STR(", speed " F_U "%\n"), U(fw->ex.override_pct));
     return E_OK;
 }
 #endif
@@ -506,21 +515,21 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
         pr(fw, FW_STR("plan: none\n"));
         return E_OK;
     }
-    pr(fw, FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U), A(h->id), A(fw->st.active),
-       A(fw->st.gen[fw->st.active]), A(src.len));
+    pr(fw, FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U), A(h->id), U(fw->st.active),
+       U(fw->st.gen[fw->st.active]), U(src.len));
 #if FW_CONSOLE_EXTRAS
     pr_fields(fw,
               FW_STR(" steps " F_U " flags " F_HEX2 " start " F_HEX2 " goal " F_HEX2 " edges " F_U
                      "\nplan: load phi " F_DEG " beta " F_DEG " deg, accel " F_MILLI " rad/s^2, mu_max " F_FIX4),
               h, hdr_off);
-    pr(fw, FW_STR(", duration " F_U " ms, fits "), A(plan_duration_ms(&src, h)));
+    pr(fw, FW_STR(", duration " F_UL " ms, fits "), A(plan_duration_ms(&src, h)));
     if (fit == E_OK)
         pr(fw, FW_STR("yes\n"));
     else
 #if FW_ERROR_TEXTS
-        pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), A(fit), fw_error_text(fit));
+        pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), U(fit), fw_error_text(fit));
 #else
-        pr(fw, FW_STR("no (error:" F_U ")\n"), A(fit));
+        pr(fw, FW_STR("no (error:" F_U ")\n"), U(fit));
 #endif
 #else
     out_nl(&fw->out);
@@ -569,7 +578,7 @@ static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
     } else if (n != 1u) {
         return E_BAD_ARGUMENT;
     }
-    pr(fw, FW_STR("speed " F_U "%\n"), A(fw->ex.override_pct));
+    pr(fw, FW_STR("speed " F_U "%\n"), U(fw->ex.override_pct));
     return E_OK;
 }
 
