@@ -242,6 +242,7 @@ void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz)
 {
     uint16_t step;
     uint32_t rcp;
+    FW_OPAQUE(ex); /* smaller: the fields relative to ex, not at absolute addresses */
     sync_uptime(ex); /* the ticks so far at the old period */
     settle(ex);
     ex->tick_us = (uint16_t)(UINT32_C(1000000) / tick_hz);

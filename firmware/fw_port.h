@@ -45,6 +45,15 @@ static inline void fw_put_u32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v >> 24);
 }
 
+/* A pointer the compiler may not take for a constant address: on the AVR
+ * the fields are then read relative to it (2 bytes an access within 63
+ * bytes of it) instead of at an absolute address (4 bytes). */
+#if defined(__GNUC__)
+#define FW_OPAQUE(p) __asm__("" : "+r"(p))
+#else
+#define FW_OPAQUE(p) ((void)0)
+#endif
+
 static inline int32_t fw_abs32(int32_t x) { return x < 0 ? -x : x; }
 
 /* Round-to-nearest signed division, half away from zero; d > 0 (kin.c:
