@@ -426,6 +426,7 @@ static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
 
 static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
 {
+    FW_OPAQUE(fw); /* smaller: fields relative to fw */
     uint8_t ch = channel_of(tok[1]);
     int32_t tenths;
     if (n != 3u || ch == NONE || !parse_num(tok[2], 1, INT32_C(5000), INT32_C(25000), &tenths))
@@ -487,6 +488,7 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
 
 static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
 {
+    FW_OPAQUE(fw); /* smaller: fields relative to fw */
     if (fw->st.active == ST_NONE)
         return E_NO_PLAN;
     src->ram = 0;

@@ -205,6 +205,7 @@ static EXEC_NOINLINE void compute_pulses(struct exec *ex, const struct settings 
 
 static EXEC_NOINLINE void set_scaled(struct exec *ex)
 {
+    FW_OPAQUE(ex); /* smaller: fields relative to ex */
     ex->scaled = ex->rate != EXEC_RATE_ONE || ex->rate_goal != EXEC_RATE_ONE;
 }
 
@@ -272,6 +273,7 @@ void exec_init(struct exec *ex, uint16_t tick_hz)
 
 void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
+    FW_OPAQUE(ex); /* smaller: fields relative to ex */
     ex->state = EX_IDLE;
     ex->phi = phi;
     ex->beta = beta;

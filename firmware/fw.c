@@ -9,6 +9,7 @@
 
 void fw_reload_plan(struct fw *fw)
 {
+    FW_OPAQUE(fw); /* smaller: fields relative to fw */
     while (fw->st.active != ST_NONE) {
         struct plan_src src;
         src.ram = 0;
@@ -22,6 +23,7 @@ void fw_reload_plan(struct fw *fw)
 
 void fw_home_pose(const struct fw *fw, int32_t *phi, int32_t *beta)
 {
+    FW_OPAQUE(fw); /* smaller: fields relative to fw */
     *phi = DEFAULT_HOME_PHI;
     *beta = 0;
     if (fw->st.active != ST_NONE) {

@@ -96,6 +96,7 @@ uint8_t kin_in_cone(int32_t phi, int32_t beta)
 
 uint8_t kin_cal_check(const struct servo_cal *c)
 {
+    FW_OPAQUE(c); /* smaller: fields relative to c */
     int32_t span = (int32_t)c->a1 - (int32_t)c->a0;
     if (!within(c->a0, 0, KIN_PI) || !within(c->a1, 0, KIN_PI))
         return E_BAD_CALIBRATION;

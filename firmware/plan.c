@@ -8,6 +8,7 @@
 
 uint8_t plan_src_byte(const struct plan_src *src, uint16_t off)
 {
+    FW_OPAQUE(src); /* smaller: fields relative to src */
     if (src->ram)
         return src->ram[off];
     return hal_storage_read((uint16_t)(src->base + off));

@@ -81,6 +81,7 @@ void store_init(struct store *st)
 
 void store_drop_slot(struct store *st, uint8_t slot)
 {
+    FW_OPAQUE(st); /* smaller: fields relative to st */
     st->valid[slot] = 0;
     choose_active(st);
 }
@@ -92,6 +93,7 @@ uint8_t store_upload_slot(const struct store *st)
 
 uint8_t store_commit(struct store *st, uint8_t slot, uint16_t len, uint32_t id)
 {
+    FW_OPAQUE(st); /* smaller: fields relative to st */
     uint8_t m[ST_META_SIZE];
     uint16_t gen = st->active == ST_NONE ? 1u : (uint16_t)(st->gen[st->active] + 1u);
     uint8_t err;
