@@ -276,6 +276,7 @@ static const uint8_t cal_off[] FW_ROM = {CAL_OFF(a0), CAL_OFF(p0), CAL_OFF(a1), 
 static void cal_line(struct fw *fw, uint8_t ch)
 {
     const struct servo_cal *c = &fw->set.cal[ch];
+    FW_OPAQUE(c); /* smaller: computed once */
     pr(fw, FW_STR("cal " F_ROM ": "), chan_name(ch));
     pr_fields(fw, FW_STR(F_DEG " deg = " F_US " us, " F_DEG " deg = " F_US " us, travel " F_DEG ".." F_DEG " deg ("), c,
               cal_off);

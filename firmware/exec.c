@@ -342,6 +342,7 @@ static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings
     struct move *m = &ex->mv[ex->cur ^ 1u];
     uint16_t accel = ex->accel;
     uint32_t hold;
+    FW_OPAQUE(m); /* smaller: computed once */
     seg_at(&cur_mv(ex)->seg, Q16_ONE, &m->seg.phi0, &m->seg.beta0); /* where the current move ends */
     if (ex->state == EX_APPROACH || (ex->state == EX_RUN && (uint8_t)(ex->step + 1u) < ex->step_count)) {
         /* a plan step: the first after the approach */
