@@ -149,6 +149,7 @@ static const uint8_t code_decimals[] FW_ROM = {2, 2, 1, 3, 4};
 #define FLD_32 0x80u
 static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, const uint8_t *offs)
 {
+    FW_OPAQUE(ap); /* smaller: relative to ap */
     struct out *o = &fw->out;
     uint8_t c;
     while ((c = fw_rom_byte(fmt)) != 0u) {

@@ -197,6 +197,7 @@ static EXEC_NOINLINE uint32_t run_phases(struct exec *ex, uint8_t ph, uint32_t o
 
 static EXEC_NOINLINE void compute_pulses(struct exec *ex, const struct settings *s)
 {
+    FW_OPAQUE(s); /* smaller: relative to s */
     if (ex->raw)
         return;
     ex->pulse[HAL_PWM_LEFT] = kin_pulse(&s->cal[HAL_PWM_LEFT], kin_psi2_left(ex->phi, ex->beta));
@@ -320,6 +321,7 @@ static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, 
 void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr *h, uint16_t count,
               const struct settings *s)
 {
+    FW_OPAQUE(h); /* smaller: relative to h */
     ex->plan = *src;
     ex->step_count = h->step_count;
     ex->accel = h->accel;

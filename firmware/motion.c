@@ -142,6 +142,7 @@ uint32_t isqrt64(uint64_t x)
 
 uint32_t seg_recip(uint32_t t, uint16_t *lo)
 {
+    FW_OPAQUE(lo); /* smaller: relative to lo */
     uint8_t n[U64_BYTES];
     if (t == 0u) {
         *lo = 0;
