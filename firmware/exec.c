@@ -11,7 +11,8 @@
 #define EXEC_NOINLINE
 #endif
 static EXEC_NOINLINE uint32_t mul16(uint16_t a, uint16_t b) { return (uint32_t)a * b; }
-static EXEC_NOINLINE int32_t smul16(int16_t a, uint16_t b) { return (int32_t)a * (int32_t)b; }
+/* signed, for prepare_pulses (outside the tick: inlined, smaller) */
+static int32_t smul16(int16_t a, uint16_t b) { return (int32_t)a * (int32_t)b; }
 
 /* (hi, lo) = (r * 2^16 + rf) * d mod 2^48: a Q48 reciprocal times a time */
 static uint32_t mul48x16(uint32_t r, uint16_t rf, uint16_t d, uint16_t *lo)
@@ -45,10 +46,10 @@ static EXEC_NOINLINE int32_t clamp_q3(int32_t p3)
 }
 
 /* Q3 to the Q19 of ex->base, plus 1/2 for the rounding */
-static EXEC_NOINLINE uint32_t q19(int32_t p3) { return ((uint32_t)p3 << 16) + (UINT32_C(1) << 18); }
+static uint32_t q19(int32_t p3) { return ((uint32_t)p3 << 16) + (UINT32_C(1) << 18); }
 
 /* Each servo's pulse along the move, from the calibration. */
-static EXEC_NOINLINE void prepare_pulses(struct move *m, const struct settings *s)
+static void prepare_pulses(struct move *m, const struct settings *s)
 {
     const struct seg *g = &m->seg;
     /* 2 psi = pi + 2 beta +- phi: + for the left palm, - for the right one */
@@ -121,7 +122,7 @@ static void set_qstep(struct exec *ex)
 /* The pulse line of the current phase: pulse = base + coef * x, with
  * coef >= 0 (a falling pulse goes with 1 - x = ~x, and its base is the
  * other end), so the tick multiplies unsigned. */
-static EXEC_NOINLINE void set_coefs(struct exec *ex)
+static void set_coefs(struct exec *ex)
 {
     const struct move *m = cur_mv(ex);
     uint8_t ch;
@@ -155,7 +156,7 @@ static EXEC_NOINLINE void set_coefs(struct exec *ex)
 }
 
 /* Start phase ph of the current move `over` us after its start (over < its length). */
-static EXEC_NOINLINE void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
+static void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
 {
     const struct move *m = cur_mv(ex);
     ex->phase = ph;
@@ -501,7 +502,7 @@ static EXEC_NOINLINE void note_event(struct exec *ex, uint8_t ev)
 
 /* Switch to the move that follows (prepared by exec_poll, or now); 0 when
  * none does (a jog's end, the last run's end). */
-static EXEC_NOINLINE uint8_t take_next(struct exec *ex, const struct settings *s)
+static uint8_t take_next(struct exec *ex, const struct settings *s)
 {
     if (!ex->next_ok)
         ex->next_ok = prepare_next(ex, s);

@@ -66,7 +66,7 @@ int32_t kin_pulse_line(const struct servo_cal *c, int32_t psi2, uint8_t q)
 uint16_t kin_pulse(const struct servo_cal *c, int32_t psi2) { return clamp_pulse(kin_pulse_line(c, psi2, 0)); }
 
 /* Does twice a palm angle map inside 500 ... 2500 us without clamping? */
-static uint8_t pulse_fits(const struct servo_cal *c, int32_t psi2)
+static KIN_NOINLINE uint8_t pulse_fits(const struct servo_cal *c, int32_t psi2)
 {
     return within(kin_pulse_line(c, psi2, 0), KIN_PULSE_MIN, KIN_PULSE_MAX);
 }

@@ -19,8 +19,9 @@ uint32_t seg_length2(int32_t dphi, int32_t dbeta)
  * operators and libgcc's 64-bit multiplication and division). */
 #define U64_BYTES 8u
 
-/* 16 x 16 -> 32 bits, not inlined (inlined, avr-gcc 5.4 multiplies 32 x 32) */
-static MOTION_NOINLINE uint32_t mul16(uint16_t a, uint16_t b) { return (uint32_t)a * b; }
+/* 16 x 16 -> 32 bits (inlined avr-gcc 5.4 multiplies 32 x 32: smaller here,
+ * outside the tick) */
+static uint32_t mul16(uint16_t a, uint16_t b) { return (uint32_t)a * b; }
 
 static void u64_clear(uint8_t *n)
 {
@@ -55,7 +56,7 @@ static uint32_t u64_word(const uint8_t *n)
 /* n = floor(n / d) for d > 0, returned saturated to 32 bits: shift and
  * subtract on 32-bit halves, the quotient shifted into n as the dividend
  * leaves it (leading zero bytes skipped) */
-static MOTION_NOINLINE uint32_t u64_div(uint8_t *n, uint32_t d)
+static uint32_t u64_div(uint8_t *n, uint32_t d)
 {
     uint32_t hi = u64_word(n + 4), lo = u64_word(n), r = 0;
     uint8_t i = 64, c;
@@ -97,7 +98,7 @@ static MOTION_NOINLINE uint32_t u64_muldiv(uint8_t *n, uint32_t a, uint32_t b, u
 }
 
 /* the same from n = 0 */
-static MOTION_NOINLINE uint32_t muldiv(uint8_t *n, uint32_t a, uint32_t b, uint32_t c, uint32_t d)
+static uint32_t muldiv(uint8_t *n, uint32_t a, uint32_t b, uint32_t c, uint32_t d)
 {
     u64_clear(n);
     return u64_muldiv(n, a, b, c, d);
