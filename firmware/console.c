@@ -284,7 +284,7 @@ static void cal_line(struct fw *fw, uint8_t ch)
     pr(fw, FW_STR(F_US ".." F_US " us)\n"), U(kin_pulse(c, INT32_C(2) * c->lo)), U(kin_pulse(c, INT32_C(2) * c->hi)));
 }
 
-static __attribute__((noinline)) void cal_lines(struct fw *fw)
+static FW_NOINLINE void cal_lines(struct fw *fw)
 {
     cal_line(fw, HAL_PWM_LEFT);
     cal_line(fw, HAL_PWM_RIGHT);
@@ -629,7 +629,7 @@ static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 
 
 #if !FW_HELP_TEXT
 /* "commands: help status ... set; real-time: ? ! ~ ^X": the words of w_commands */
-static __attribute__((noinline)) void help_words(struct fw *fw)
+static FW_NOINLINE void help_words(struct fw *fw)
 {
     const char *w = w_commands;
     uint8_t c;

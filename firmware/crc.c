@@ -15,7 +15,7 @@ uint32_t crc32_update(uint32_t crc, uint8_t byte)
     return crc;
 }
 
-uint32_t crc32_buf(const uint8_t *data, uint16_t len)
+FW_NOINLINE uint32_t crc32_buf(const uint8_t *data, uint16_t len)
 {
     uint32_t crc = CRC32_INIT;
     uint16_t i;

@@ -273,7 +273,7 @@ void exec_init(struct exec *ex, uint16_t tick_hz)
     exec_set_tick_hz(ex, tick_hz);
 }
 
-void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
+FW_NOINLINE void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
     FW_OPAQUE(ex); /* smaller: fields relative to ex */
     ex->state = EX_IDLE;
@@ -420,7 +420,7 @@ void exec_raw_pulse(struct exec *ex, uint8_t channel, uint16_t half_us, const st
                      kin_palm_in_range(&s->cal[HAL_PWM_RIGHT], 2 * psi_r);
 }
 
-void exec_hold(struct exec *ex)
+FW_NOINLINE void exec_hold(struct exec *ex)
 {
     if (ex->state != EX_IDLE)
         ex->held = 1;
@@ -441,7 +441,7 @@ static EXEC_NOINLINE void go_idle(struct exec *ex)
     rate_at_goal(ex);
 }
 
-void exec_stop(struct exec *ex)
+FW_NOINLINE void exec_stop(struct exec *ex)
 {
     exec_sync_pose(ex);
     go_idle(ex);

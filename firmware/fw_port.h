@@ -45,6 +45,14 @@ static inline void fw_put_u32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v >> 24);
 }
 
+/* Not inlined: where inlining makes the AVR image larger (chosen function
+ * by function, outside the tick path). */
+#if defined(__GNUC__)
+#define FW_NOINLINE __attribute__((noinline))
+#else
+#define FW_NOINLINE
+#endif
+
 /* A pointer the compiler may not take for a constant address: on the AVR
  * the fields are then read relative to it (2 bytes an access within 63
  * bytes of it) instead of at an absolute address (4 bytes). */

@@ -89,7 +89,7 @@ void out_error(struct out *o, uint8_t code)
     out_nl(o);
 }
 
-void out_ok(struct out *o)
+FW_NOINLINE void out_ok(struct out *o)
 {
     out_rom(o, FW_STR("ok"));
     out_nl(o);

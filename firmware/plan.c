@@ -6,7 +6,7 @@
 #include "kin.h"
 #include "motion.h"
 
-uint8_t plan_src_byte(const struct plan_src *src, uint16_t off)
+FW_NOINLINE uint8_t plan_src_byte(const struct plan_src *src, uint16_t off)
 {
     FW_OPAQUE(src); /* smaller: fields relative to src */
     if (src->ram)
@@ -188,7 +188,7 @@ static uint8_t walk(const struct plan_src *src, const struct plan_hdr *h, const 
     return E_OK;
 }
 
-uint8_t plan_check_limits(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s)
+FW_NOINLINE uint8_t plan_check_limits(const struct plan_src *src, const struct plan_hdr *h, const struct settings *s)
 {
     uint32_t ms;
     return walk(src, h, s, &ms);

@@ -113,7 +113,7 @@ uint8_t store_commit(struct store *st, uint8_t slot, uint16_t len, uint32_t id)
     return st->active == slot ? E_OK : E_STORAGE;
 }
 
-static __attribute__((noinline)) uint16_t set_addr(uint8_t copy) { return (uint16_t)(ST_SET_BASE + copy * SETTINGS_RECORD_SIZE); }
+static FW_NOINLINE uint16_t set_addr(uint8_t copy) { return (uint16_t)(ST_SET_BASE + copy * SETTINGS_RECORD_SIZE); }
 
 uint8_t store_load_settings(struct store *st, struct settings *s)
 {

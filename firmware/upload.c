@@ -83,7 +83,7 @@ void upload_check_timeout(struct fw *fw)
 }
 
 /* END: the whole plan, read back from the slot. */
-static __attribute__((noinline)) uint8_t finish(struct fw *fw, uint32_t *id)
+static FW_NOINLINE uint8_t finish(struct fw *fw, uint32_t *id)
 {
     FW_OPAQUE(fw); /* smaller: fields relative to fw */
     struct upload *u = &fw->up;
