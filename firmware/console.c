@@ -56,7 +56,7 @@ static uint8_t lookup(const char *tok, const char *list)
 static const char w_channels[] FW_ROM = "left\0right\0";
 
 /* HAL_PWM_LEFT (0) / HAL_PWM_RIGHT (1), or NONE */
-static uint8_t channel_of(const char *tok) { return lookup(tok, w_channels); }
+static FW_NOINLINE uint8_t channel_of(const char *tok) { return lookup(tok, w_channels); }
 
 /* Parse "[+-]digits[.digits]" as an integer scaled by 10^decimals, rounded
  * half away from zero at the first digit beyond, and check lo <= v <= hi
@@ -227,7 +227,7 @@ static const char *chan_name(uint8_t ch) { return ch == HAL_PWM_LEFT ? s_left : 
 
 /* ---- status and reports ------------------------------------------------- */
 
-void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
+FW_NOINLINE void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
 
 /* word i of a packed ROM list */
 static const char *word_at(const char *list, uint8_t i)

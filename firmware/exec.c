@@ -159,6 +159,7 @@ static void set_coefs(struct exec *ex)
 static void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
 {
     const struct move *m = cur_mv(ex);
+    FW_OPAQUE(m); /* smaller */
     ex->phase = ph;
     ex->left = phase_us(m, ph) - over;
     if (ph == EXEC_PH_DWELL) {
@@ -196,7 +197,7 @@ static EXEC_NOINLINE uint32_t run_phases(struct exec *ex, uint8_t ph, uint32_t o
 
 /* ---- commands ---- */
 
-static EXEC_NOINLINE void compute_pulses(struct exec *ex, const struct settings *s)
+static void compute_pulses(struct exec *ex, const struct settings *s)
 {
     FW_OPAQUE(s); /* smaller: relative to s */
     if (ex->raw)
@@ -220,6 +221,7 @@ static EXEC_NOINLINE void set_goal(struct exec *ex)
 /* the rate jumps to its goal (when nothing moves) */
 static EXEC_NOINLINE void rate_at_goal(struct exec *ex)
 {
+    FW_OPAQUE(ex); /* smaller: relative to ex */
     ex->rate = ex->rate_goal;
     set_scaled(ex);
 }

@@ -268,7 +268,7 @@ void seg_point(const struct seg *g, uint32_t t, int32_t *phi, int32_t *beta)
     seg_at(g, seg_fraction(g, t), phi, beta);
 }
 
-void seg_at(const struct seg *g, uint32_t u, int32_t *phi, int32_t *beta)
+FW_NOINLINE void seg_at(const struct seg *g, uint32_t u, int32_t *phi, int32_t *beta)
 {
     if (u >= Q16_ONE) {
         *phi = g->phi0 + g->dphi;
