@@ -467,8 +467,11 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
         int32_t a;
         struct servo_cal cal;
         uint16_t *w = (uint16_t *)(void *)&cal; /* a0, a1, p0, p1: words 0 ... 3 */
+        struct servo_cal *sc;
         ch = (uint8_t)(sub - 3u);
-        cal = fw->set.cal[ch];
+        sc = &fw->set.cal[ch];
+        FW_OPAQUE(sc); /* smaller */
+        cal = *sc;
         if (!parse_angle(tok[2], &a) || a < 0 || a > KIN_PI)
             return E_BAD_ARGUMENT;
         if (exec_busy(&fw->ex))
@@ -480,7 +483,7 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
         w[2u + c] = fw->ex.pulse[ch];
         if (kin_cal_check(&cal) != E_OK)
             return E_BAD_CALIBRATION;
-        fw->set.cal[ch] = cal;
+        *sc = cal;
         exec_raw_pulse(&fw->ex, ch, fw->ex.pulse[ch], &fw->set);
         cal_line(fw, ch);
         return E_OK;
