@@ -46,7 +46,7 @@ static volatile uint8_t tx_buf[UNO_TX_SIZE];
 static volatile uint8_t tx_head, tx_tail;
 static volatile uint8_t ticks_due;
 static volatile uint16_t tick_acc_us;
-static volatile uint16_t tick_period_us = 20000u;
+static volatile uint16_t tick_period_us; /* set by hal_tick_set_rate (fw_init), before the timers start */
 
 /* ---- servo PWM ------------------------------------------------------------ */
 
