@@ -111,7 +111,7 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
     int32_t cdeg;
     if (!parse_num(tok, 2, -INT32_C(36000), INT32_C(36000), &cdeg))
         return 0;
-    *e4 = kin_cdeg_to_e4(cdeg);
+    *e4 = fw_div_round(cdeg * INT32_C(31416), INT32_C(18000)); /* kin_cdeg_to_e4, unsigned division */
     return 1;
 }
 
@@ -435,7 +435,7 @@ static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
         return E_BAD_ARGUMENT;
     if (exec_busy(&fw->ex))
         return E_BUSY;
-    exec_raw_pulse(&fw->ex, ch, (uint16_t)((tenths + 2) / 5), &fw->set);
+    exec_raw_pulse(&fw->ex, ch, (uint16_t)((uint16_t)(tenths + 2) / 5u), &fw->set);
     return E_OK;
 }
 
