@@ -84,7 +84,7 @@ void fw_rx_byte(struct fw *fw, uint8_t byte)
     r->head = next;
 }
 
-static void console_byte(struct fw *fw, uint8_t c)
+static FW_NOINLINE void console_byte(struct fw *fw, uint8_t c)
 {
     struct console *con = &fw->con;
     if (c == '\r' || c == '\n') {
