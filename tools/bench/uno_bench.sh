@@ -139,5 +139,5 @@ echo "largest functions in flash (avr-nm):"
 avr-nm -S --size-sort -t d "$out/palmorient-uno.elf" | awk '$3 ~ /[tT]/' | tail -12 | awk '{printf "  %6d  %s\n", $2, $4}'
 echo "no floating point in the image (no __addsf3/__mulsf3/__divsf3/__fixsf*):"
 if avr-nm "$out/palmorient-uno.elf" | grep -E '__(add|sub|mul|div)sf3|__fix.*sf|__float' ; then echo "  FLOAT FOUND"; else echo "  none"; fi
-echo "libgcc 64-bit helpers linked (from the core's 64-bit set-up arithmetic):"
+echo "libgcc division and 64-bit helpers linked (the core's 64-bit set-up arithmetic has its own, motion.c):"
 avr-nm -S -t d "$out/palmorient-uno.elf" | awk '$4 ~ /di3|^__udivmod|^__divmod/ {printf "  %6d  %s\n", $2, $4}' 
