@@ -439,6 +439,9 @@ static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+typedef char cal_words[(offsetof(struct servo_cal, a1) == 2u && offsetof(struct servo_cal, p0) == 4u &&
+                        offsetof(struct servo_cal, p1) == 6u) ? 1 : -1];
+
 static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
 {
     /* 0 show, 1 save, 2 reset, 3 left, 4 right */
@@ -466,7 +469,7 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
     if (n == 3u && (sub == 3u || sub == 4u)) {
         int32_t a;
         struct servo_cal cal;
-        uint16_t *w = (uint16_t *)(void *)&cal; /* a0, a1, p0, p1: words 0 ... 3 */
+        uint16_t *w = (uint16_t *)(void *)&cal; /* a0, a1, p0, p1: words 0 ... 3 (cal_words) */
         struct servo_cal *sc;
         ch = (uint8_t)(sub - 3u);
         sc = &fw->set.cal[ch];

@@ -28,7 +28,10 @@ struct seg {
 uint32_t seg_length2(int32_t dphi, int32_t dbeta);
 
 /* Prepare a segment; omega (1e-3 rad/s) and accel (1e-3 rad/s^2) > 0.
- * Returns 0, or 1 when the segment would last longer than SEG_MAX_US. */
+ * Returns 0, or 1 when the segment would last longer than SEG_MAX_US.
+ * Exact (the profile's roundings of the exact values) for a travel
+ * seg_length2 < 2^17: every segment between two poses inside the cone
+ * (at most 94 251; longer ones, never asked for, saturate). */
 uint8_t seg_setup(struct seg *g, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
                   uint16_t omega, uint16_t accel);
 
