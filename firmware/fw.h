@@ -63,8 +63,7 @@ struct upload {
     uint32_t last_ms;   /* time of the last valid frame */
 };
 
-struct fw {
-    struct settings set;
+struct fw {  /* the order chosen for size on the AVR (the settings last: -94 bytes) */
     struct store st;
     struct exec ex;
     struct rx_ring rx;
@@ -72,6 +71,7 @@ struct fw {
     struct upload up;
     struct out out;
     struct plan_hdr plan;  /* the active plan (valid when st.active != ST_NONE) */
+    struct settings set;
 };
 
 /* Load settings and plan, put the palms at the home pose, start the tick. */
