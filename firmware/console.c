@@ -13,6 +13,18 @@
 #include "hal.h"
 #include "kin.h"
 
+/* FW_CONSOLE_EXTRAS: 1 (the default, the host) has every command; 0 (the
+ * Uno's default, for its 16 KB of flash) leaves out `limits` (what `set`
+ * lists, on one line) and `plan info`'s report after the plan's id, slot,
+ * generation and size (docs/console.md). */
+#ifndef FW_CONSOLE_EXTRAS
+#ifdef __AVR__
+#define FW_CONSOLE_EXTRAS 0
+#else
+#define FW_CONSOLE_EXTRAS 1
+#endif
+#endif
+
 #define MAX_TOKENS 6u
 #define R_DONE 0xFFu /* the command has answered itself */
 #define NONE 0xFFu   /* lookup: not in the list */
@@ -44,7 +56,7 @@ static uint8_t lookup(const char *tok, const char *list)
 static const char w_channels[] FW_ROM = "left\0right\0";
 
 /* HAL_PWM_LEFT (0) / HAL_PWM_RIGHT (1), or NONE */
-static uint8_t channel_of(const char *tok) { return lookup(tok, w_channels); }
+static FW_NOINLINE uint8_t channel_of(const char *tok) { return lookup(tok, w_channels); }
 
 /* Parse "[+-]digits[.digits]" as an integer scaled by 10^decimals, rounded
  * half away from zero at the first digit beyond, and check lo <= v <= hi
@@ -99,16 +111,18 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
     int32_t cdeg;
     if (!parse_num(tok, 2, -INT32_C(36000), INT32_C(36000), &cdeg))
         return 0;
-    *e4 = kin_cdeg_to_e4(cdeg);
+    *e4 = fw_div_round(cdeg * INT32_C(31416), INT32_C(18000)); /* kin_cdeg_to_e4, unsigned division */
     return 1;
 }
 
 /* ---- output ------------------------------------------------------------- */
 
 /* Control bytes of a pr() format: each prints the next argument, an int32_t
- * (cast every argument: varargs are not converted), except F_ROM, a ROM
- * string. '\n' ends the line (out_nl). Octal escapes, always three digits,
- * so that a digit after one is not taken into it. */
+ * (A(); cast every argument: varargs are not converted), except F_ROM, a
+ * ROM string, and F_US and F_U, an unsigned int (U(): 16 bits on the AVR,
+ * cheaper to pass), unless marked wide (F_UL: an int32_t). '\n' ends the
+ * line (out_nl). Octal escapes, always three digits, so that a digit after
+ * one is not taken into it. */
 #define F_DEG "\001"   /* 1e-4 rad as degrees, 2 decimals */
 #define F_DEG2 "\002"  /* twice an angle in 1e-4 rad, as degrees */
 #define F_US "\003"    /* 0.5 us units as us, 1 decimal */
@@ -118,7 +132,10 @@ static uint8_t parse_angle(const char *tok, int32_t *e4)
 #define F_HEX8 "\007"  /* 8 hex digits */
 #define F_HEX2 "\010"  /* 2 hex digits */
 #define F_ROM "\011"   /* a ROM string (const char *) */
+#define F_WIDE 0x80u   /* with F_US, F_U: the argument is an int32_t */
+#define F_UL "\206"    /* F_U | F_WIDE */
 #define A(x) ((int32_t)(x))
+#define U(x) ((unsigned)(x))
 #define UNKNOWN INT32_MIN /* an angle argument (F_DEG, F_DEG2) printed as "?" */
 
 /* digits after the point of F_DEG ... F_FIX4 */
@@ -132,10 +149,13 @@ static const uint8_t code_decimals[] FW_ROM = {2, 2, 1, 3, 4};
 #define FLD_32 0x80u
 static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, const uint8_t *offs)
 {
+    FW_OPAQUE(ap); /* smaller: relative to ap */
     struct out *o = &fw->out;
     uint8_t c;
     while ((c = fw_rom_byte(fmt)) != 0u) {
         int32_t v;
+        uint8_t wide = c & F_WIDE;
+        c &= (uint8_t)~F_WIDE;
         fmt++;
         if (c == '\n') {
             out_nl(o);
@@ -155,6 +175,8 @@ static void emit(struct fw *fw, const char *fmt, va_list *ap, const void *base, 
                     v = *(const int16_t *)f;
                 else
                     v = *(const uint16_t *)f;
+            } else if ((c == 3u || c == 6u) && !wide) {
+                v = (int32_t)va_arg(*ap, unsigned);
             } else {
                 v = va_arg(*ap, int32_t);
             }
@@ -205,7 +227,7 @@ static const char *chan_name(uint8_t ch) { return ch == HAL_PWM_LEFT ? s_left : 
 
 /* ---- status and reports ------------------------------------------------- */
 
-void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
+FW_NOINLINE void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
 
 /* word i of a packed ROM list */
 static const char *word_at(const char *list, uint8_t i)
@@ -238,15 +260,15 @@ void console_status(struct fw *fw)
     if (!ex->pose_known)
         phi = beta = l2 = r2 = UNKNOWN;
     pr(fw, FW_STR("<" F_ROM "|phi:" F_DEG "|beta:" F_DEG "|left:" F_DEG2 "," F_US "|right:" F_DEG2 "," F_US),
-       state_name(fw), phi, beta, l2, A(ex->pulse[HAL_PWM_LEFT]), r2, A(ex->pulse[HAL_PWM_RIGHT]));
+       state_name(fw), phi, beta, l2, U(ex->pulse[HAL_PWM_LEFT]), r2, U(ex->pulse[HAL_PWM_RIGHT]));
     if (have)
         pr(fw, FW_STR("|plan:" F_HEX8), A(fw->plan.id));
     else
         pr(fw, FW_STR("|plan:none"));
     pr(fw, FW_STR("|step:" F_U "/" F_U "|run:" F_U "/" F_U "|speed:" F_U ">\n"),
-       A(ex->state == EX_RUN ? ex->step + 1u : 0u), A(have ? fw->plan.step_count : 0u),
-       A(ex->state == EX_RUN || ex->state == EX_APPROACH ? ex->run_no : 0u), A(ex->runs_total),
-       A(ex->override_pct));
+       U(ex->state == EX_RUN ? ex->step + 1u : 0u), U(have ? fw->plan.step_count : 0u),
+       U(ex->state == EX_RUN || ex->state == EX_APPROACH ? ex->run_no : 0u), U(ex->runs_total),
+       U(ex->override_pct));
 }
 
 #define CAL_OFF(field) ((uint8_t)offsetof(struct servo_cal, field))
@@ -255,13 +277,14 @@ static const uint8_t cal_off[] FW_ROM = {CAL_OFF(a0), CAL_OFF(p0), CAL_OFF(a1), 
 static void cal_line(struct fw *fw, uint8_t ch)
 {
     const struct servo_cal *c = &fw->set.cal[ch];
+    FW_OPAQUE(c); /* smaller: computed once */
     pr(fw, FW_STR("cal " F_ROM ": "), chan_name(ch));
     pr_fields(fw, FW_STR(F_DEG " deg = " F_US " us, " F_DEG " deg = " F_US " us, travel " F_DEG ".." F_DEG " deg ("), c,
               cal_off);
-    pr(fw, FW_STR(F_US ".." F_US " us)\n"), A(kin_pulse(c, INT32_C(2) * c->lo)), A(kin_pulse(c, INT32_C(2) * c->hi)));
+    pr(fw, FW_STR(F_US ".." F_US " us)\n"), U(kin_pulse(c, INT32_C(2) * c->lo)), U(kin_pulse(c, INT32_C(2) * c->hi)));
 }
 
-static void cal_lines(struct fw *fw)
+static FW_NOINLINE void cal_lines(struct fw *fw)
 {
     cal_line(fw, HAL_PWM_LEFT);
     cal_line(fw, HAL_PWM_RIGHT);
@@ -337,6 +360,7 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+#if FW_CONSOLE_EXTRAS
 static uint8_t cmd_limits(struct fw *fw)
 {
     /* the fields in the order of opt_off */
@@ -345,9 +369,10 @@ static uint8_t cmd_limits(struct fw *fw)
                      " deg, omega <= " F_MILLI " rad/s, accel <= " F_MILLI " rad/s^2, jog " F_MILLI " rad/s " F_MILLI
                      " rad/s^2, tick " F_U " Hz"),
               &fw->set, opt_off);
-    pr(fw, FW_STR(", speed " F_U "%\n"), A(fw->ex.override_pct));
+    pr(fw, FW_STR(", speed " F_U "%\n"), U(fw->ex.override_pct));
     return E_OK;
 }
+#endif
 
 /* ---- motion commands -------------------------------------------------- */
 
@@ -403,15 +428,19 @@ static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
 
 static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
 {
+    FW_OPAQUE(fw); /* smaller: fields relative to fw */
     uint8_t ch = channel_of(tok[1]);
     int32_t tenths;
     if (n != 3u || ch == NONE || !parse_num(tok[2], 1, INT32_C(5000), INT32_C(25000), &tenths))
         return E_BAD_ARGUMENT;
     if (exec_busy(&fw->ex))
         return E_BUSY;
-    exec_raw_pulse(&fw->ex, ch, (uint16_t)((tenths + 2) / 5), &fw->set);
+    exec_raw_pulse(&fw->ex, ch, (uint16_t)((uint16_t)(tenths + 2) / 5u), &fw->set);
     return E_OK;
 }
+
+typedef char cal_words[(offsetof(struct servo_cal, a1) == 2u && offsetof(struct servo_cal, p0) == 4u &&
+                        offsetof(struct servo_cal, p1) == 6u) ? 1 : -1];
 
 static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
 {
@@ -440,24 +469,24 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
     if (n == 3u && (sub == 3u || sub == 4u)) {
         int32_t a;
         struct servo_cal cal;
+        uint16_t *w = (uint16_t *)(void *)&cal; /* a0, a1, p0, p1: words 0 ... 3 (cal_words) */
+        struct servo_cal *sc;
         ch = (uint8_t)(sub - 3u);
-        cal = fw->set.cal[ch];
+        sc = &fw->set.cal[ch];
+        FW_OPAQUE(sc); /* smaller */
+        cal = *sc;
         if (!parse_angle(tok[2], &a) || a < 0 || a > KIN_PI)
             return E_BAD_ARGUMENT;
         if (exec_busy(&fw->ex))
             return E_BUSY;
         /* the two-point method: this pulse is the palm angle a; it replaces
          * the stored point nearer in angle */
-        if (fw_abs32(a - cal.a0) <= fw_abs32(a - cal.a1)) {
-            cal.a0 = (int16_t)a;
-            cal.p0 = fw->ex.pulse[ch];
-        } else {
-            cal.a1 = (int16_t)a;
-            cal.p1 = fw->ex.pulse[ch];
-        }
+        c = fw_abs32(a - cal.a0) > fw_abs32(a - cal.a1);
+        w[c] = (uint16_t)a;
+        w[2u + c] = fw->ex.pulse[ch];
         if (kin_cal_check(&cal) != E_OK)
             return E_BAD_CALIBRATION;
-        fw->set.cal[ch] = cal;
+        *sc = cal;
         exec_raw_pulse(&fw->ex, ch, fw->ex.pulse[ch], &fw->set);
         cal_line(fw, ch);
         return E_OK;
@@ -467,6 +496,7 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
 
 static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
 {
+    FW_OPAQUE(fw); /* smaller: fields relative to fw */
     if (fw->st.active == ST_NONE)
         return E_NO_PLAN;
     src->ram = 0;
@@ -475,11 +505,13 @@ static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
     return plan_check_limits(src, &fw->plan, &fw->set);
 }
 
+#if FW_CONSOLE_EXTRAS
 #define HDR_OFF(field, size) ((uint8_t)(offsetof(struct plan_hdr, field) | (size)))
 static const uint8_t hdr_off[] FW_ROM = {HDR_OFF(step_count, FLD_8), HDR_OFF(flags, FLD_8), HDR_OFF(start, FLD_8),
                                          HDR_OFF(goal, FLD_8),       HDR_OFF(edge_count, FLD_8), HDR_OFF(load_phi, 0),
                                          HDR_OFF(load_beta, 0),      HDR_OFF(accel, 0),        HDR_OFF(mu_max, 0)};
 typedef char plan_hdr_fields_below_64[(offsetof(struct plan_hdr, mu_max) < 64u) ? 1 : -1];
+#endif
 
 static uint8_t cmd_plan_info(struct fw *fw, char **tok)
 {
@@ -493,20 +525,24 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
         pr(fw, FW_STR("plan: none\n"));
         return E_OK;
     }
-    pr(fw, FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U), A(h->id), A(fw->st.active),
-       A(fw->st.gen[fw->st.active]), A(src.len));
+    pr(fw, FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U), A(h->id), U(fw->st.active),
+       U(fw->st.gen[fw->st.active]), U(src.len));
+#if FW_CONSOLE_EXTRAS
     pr_fields(fw,
               FW_STR(" steps " F_U " flags " F_HEX2 " start " F_HEX2 " goal " F_HEX2 " edges " F_U
                      "\nplan: load phi " F_DEG " beta " F_DEG " deg, accel " F_MILLI " rad/s^2, mu_max " F_FIX4),
               h, hdr_off);
-    pr(fw, FW_STR(", duration " F_U " ms, fits "), A(plan_duration_ms(&src, h)));
+    pr(fw, FW_STR(", duration " F_UL " ms, fits "), A(plan_duration_ms(&src, h)));
     if (fit == E_OK)
         pr(fw, FW_STR("yes\n"));
     else
 #if FW_ERROR_TEXTS
-        pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), A(fit), fw_error_text(fit));
+        pr(fw, FW_STR("no (error:" F_U " " F_ROM ")\n"), U(fit), fw_error_text(fit));
 #else
-        pr(fw, FW_STR("no (error:" F_U ")\n"), A(fit));
+        pr(fw, FW_STR("no (error:" F_U ")\n"), U(fit));
+#endif
+#else
+    out_nl(&fw->out);
 #endif
     return E_OK;
 }
@@ -552,7 +588,7 @@ static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
     } else if (n != 1u) {
         return E_BAD_ARGUMENT;
     }
-    pr(fw, FW_STR("speed " F_U "%\n"), A(fw->ex.override_pct));
+    pr(fw, FW_STR("speed " F_U "%\n"), U(fw->ex.override_pct));
     return E_OK;
 }
 
@@ -587,14 +623,19 @@ static const char help_text[] FW_ROM =
  * count each needs (0: the command checks its arguments itself). A line
  * whose word count differs is an unknown command. */
 enum { C_HELP, C_STATUS, C_JOG, C_PULSE, C_CAL, C_SAVE, C_PLAN, C_UPLOAD, C_RUN, C_HOLD, C_RESUME, C_STOP, C_HOME,
-       C_SPEED, C_LIMITS, C_SET };
+       C_SPEED, C_SET, C_LIMITS };
+#if FW_CONSOLE_EXTRAS
+#define W_EXTRAS "limits\0"
+#else
+#define W_EXTRAS /* without `limits`: an unknown command */
+#endif
 static const char w_commands[] FW_ROM = "help\0status\0jog\0pulse\0cal\0save\0plan\0upload\0run\0hold\0resume\0"
-                                        "stop\0home\0speed\0limits\0set\0";
-static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 1, 0};
+                                        "stop\0home\0speed\0set\0" W_EXTRAS;
+static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 0, 1};
 
 #if !FW_HELP_TEXT
 /* "commands: help status ... set; real-time: ? ! ~ ^X": the words of w_commands */
-static void help_words(struct fw *fw)
+static FW_NOINLINE void help_words(struct fw *fw)
 {
     const char *w = w_commands;
     uint8_t c;
@@ -661,8 +702,10 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
         return cmd_home(fw);
     case C_SPEED:
         return cmd_speed(fw, tok, n);
+#if FW_CONSOLE_EXTRAS
     case C_LIMITS:
         return cmd_limits(fw);
+#endif
     default:
         return cmd_set(fw, tok, n);
     }

@@ -11,7 +11,8 @@
 #define EXEC_NOINLINE
 #endif
 static EXEC_NOINLINE uint32_t mul16(uint16_t a, uint16_t b) { return (uint32_t)a * b; }
-static EXEC_NOINLINE int32_t smul16(int16_t a, uint16_t b) { return (int32_t)a * (int32_t)b; }
+/* signed, for prepare_pulses (outside the tick: inlined, smaller) */
+static int32_t smul16(int16_t a, uint16_t b) { return (int32_t)a * (int32_t)b; }
 
 /* (hi, lo) = (r * 2^16 + rf) * d mod 2^48: a Q48 reciprocal times a time */
 static uint32_t mul48x16(uint32_t r, uint16_t rf, uint16_t d, uint16_t *lo)
@@ -45,10 +46,10 @@ static EXEC_NOINLINE int32_t clamp_q3(int32_t p3)
 }
 
 /* Q3 to the Q19 of ex->base, plus 1/2 for the rounding */
-static EXEC_NOINLINE uint32_t q19(int32_t p3) { return ((uint32_t)p3 << 16) + (UINT32_C(1) << 18); }
+static uint32_t q19(int32_t p3) { return ((uint32_t)p3 << 16) + (UINT32_C(1) << 18); }
 
 /* Each servo's pulse along the move, from the calibration. */
-static EXEC_NOINLINE void prepare_pulses(struct move *m, const struct settings *s)
+static void prepare_pulses(struct move *m, const struct settings *s)
 {
     const struct seg *g = &m->seg;
     /* 2 psi = pi + 2 beta +- phi: + for the left palm, - for the right one */
@@ -72,17 +73,24 @@ static EXEC_NOINLINE void prepare_pulses(struct move *m, const struct settings *
     }
 }
 
-static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi0, int32_t beta0, int32_t phi1, int32_t beta1,
-                         uint16_t omega, uint16_t accel, uint32_t hold_us, const struct settings *s)
+/* A move from the start already in m->seg (phi0, beta0) to (phi1, beta1). */
+static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi1, int32_t beta1, uint16_t omega, uint16_t accel,
+                                       uint32_t hold_us, const struct settings *s)
 {
-    if (seg_setup(&m->seg, phi0, beta0, phi1, beta1, omega, accel) != 0u) {
+    struct seg *g = &m->seg;
+    g->dphi = phi1 - g->phi0;
+    g->dbeta = beta1 - g->beta0;
+    if (seg_profile(g, omega, accel) != 0u) {
         /* cannot happen for checked plans; jog speeds are >= 1e-3 rad/s
          * and jogs shorter than pi: jump rather than hang */
-        seg_setup(&m->seg, phi1, beta1, phi1, beta1, omega, accel);
+        g->phi0 = phi1;
+        g->beta0 = beta1;
+        g->dphi = g->dbeta = 0;
+        seg_profile(g, omega, accel);
     }
     m->hold_us = hold_us;
-    m->r_a = seg_recip(m->seg.t_a, &m->rf_a);
-    m->r_c = seg_recip(m->seg.t_c, &m->rf_c);
+    m->r_a = seg_recip(g->t_a, &m->rf_a);
+    m->r_c = seg_recip(g->t_c, &m->rf_c);
     prepare_pulses(m, s);
 }
 
@@ -114,7 +122,7 @@ static void set_qstep(struct exec *ex)
 /* The pulse line of the current phase: pulse = base + coef * x, with
  * coef >= 0 (a falling pulse goes with 1 - x = ~x, and its base is the
  * other end), so the tick multiplies unsigned. */
-static EXEC_NOINLINE void set_coefs(struct exec *ex)
+static void set_coefs(struct exec *ex)
 {
     const struct move *m = cur_mv(ex);
     uint8_t ch;
@@ -148,9 +156,10 @@ static EXEC_NOINLINE void set_coefs(struct exec *ex)
 }
 
 /* Start phase ph of the current move `over` us after its start (over < its length). */
-static EXEC_NOINLINE void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
+static void enter_phase(struct exec *ex, uint8_t ph, uint32_t over)
 {
     const struct move *m = cur_mv(ex);
+    FW_OPAQUE(m); /* smaller */
     ex->phase = ph;
     ex->left = phase_us(m, ph) - over;
     if (ph == EXEC_PH_DWELL) {
@@ -188,8 +197,9 @@ static EXEC_NOINLINE uint32_t run_phases(struct exec *ex, uint8_t ph, uint32_t o
 
 /* ---- commands ---- */
 
-static EXEC_NOINLINE void compute_pulses(struct exec *ex, const struct settings *s)
+static void compute_pulses(struct exec *ex, const struct settings *s)
 {
+    FW_OPAQUE(s); /* smaller: relative to s */
     if (ex->raw)
         return;
     ex->pulse[HAL_PWM_LEFT] = kin_pulse(&s->cal[HAL_PWM_LEFT], kin_psi2_left(ex->phi, ex->beta));
@@ -198,6 +208,7 @@ static EXEC_NOINLINE void compute_pulses(struct exec *ex, const struct settings 
 
 static EXEC_NOINLINE void set_scaled(struct exec *ex)
 {
+    FW_OPAQUE(ex); /* smaller: fields relative to ex */
     ex->scaled = ex->rate != EXEC_RATE_ONE || ex->rate_goal != EXEC_RATE_ONE;
 }
 
@@ -210,6 +221,7 @@ static EXEC_NOINLINE void set_goal(struct exec *ex)
 /* the rate jumps to its goal (when nothing moves) */
 static EXEC_NOINLINE void rate_at_goal(struct exec *ex)
 {
+    FW_OPAQUE(ex); /* smaller: relative to ex */
     ex->rate = ex->rate_goal;
     set_scaled(ex);
 }
@@ -235,6 +247,7 @@ void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz)
 {
     uint16_t step;
     uint32_t rcp;
+    FW_OPAQUE(ex); /* smaller: the fields relative to ex, not at absolute addresses */
     sync_uptime(ex); /* the ticks so far at the old period */
     settle(ex);
     ex->tick_us = (uint16_t)(UINT32_C(1000000) / tick_hz);
@@ -262,8 +275,9 @@ void exec_init(struct exec *ex, uint16_t tick_hz)
     exec_set_tick_hz(ex, tick_hz);
 }
 
-void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
+FW_NOINLINE void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
+    FW_OPAQUE(ex); /* smaller: fields relative to ex */
     ex->state = EX_IDLE;
     ex->phi = phi;
     ex->beta = beta;
@@ -272,17 +286,20 @@ void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings
     compute_pulses(ex, s);
 }
 
-/* A new current move from the pose, at its start. */
 /* A move at the jog speed from the pose to (phi1, beta1), then hold_us:
  * the current move, in `state`. */
 static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi1, int32_t beta1, uint32_t hold_us,
                                      const struct settings *s)
 {
+    struct move *m;
     if (ex->state == EX_IDLE)
         rate_at_goal(ex);
     exec_sync_pose(ex);
     ex->next_ok = 0;
-    prepare_move(cur_mv(ex), ex->phi, ex->beta, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s);
+    m = cur_mv(ex);
+    m->seg.phi0 = ex->phi;
+    m->seg.beta0 = ex->beta;
+    prepare_move(m, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s);
     ex->pose_known = 1;
     ex->raw = 0;
     ex->state = state;
@@ -307,6 +324,7 @@ static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, 
 void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr *h, uint16_t count,
               const struct settings *s)
 {
+    FW_OPAQUE(h); /* smaller: relative to h */
     ex->plan = *src;
     ex->step_count = h->step_count;
     ex->accel = h->accel;
@@ -326,10 +344,11 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
 static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings *s)
 {
     struct plan_step st;
+    struct move *m = &ex->mv[ex->cur ^ 1u];
     uint16_t accel = ex->accel;
     uint32_t hold;
-    int32_t phi, beta;
-    seg_at(&cur_mv(ex)->seg, Q16_ONE, &phi, &beta); /* where the current move ends */
+    FW_OPAQUE(m); /* smaller: computed once */
+    seg_at(&cur_mv(ex)->seg, Q16_ONE, &m->seg.phi0, &m->seg.beta0); /* where the current move ends */
     if (ex->state == EX_APPROACH || (ex->state == EX_RUN && (uint8_t)(ex->step + 1u) < ex->step_count)) {
         /* a plan step: the first after the approach */
         plan_read_step(&ex->plan, ex->state == EX_APPROACH ? 0u : (uint8_t)(ex->step + 1u), &st);
@@ -340,11 +359,11 @@ static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings
         st.beta = ex->load_beta;
         st.omega = s->jog_omega;
         accel = s->jog_accel;
-        hold = approach_hold(ex, phi, beta);
+        hold = approach_hold(ex, m->seg.phi0, m->seg.beta0);
     } else {
         return 0;
     }
-    prepare_move(&ex->mv[ex->cur ^ 1u], phi, beta, st.phi, st.beta, st.omega, accel, hold, s);
+    prepare_move(m, st.phi, st.beta, st.omega, accel, hold, s);
     return 1;
 }
 
@@ -403,7 +422,7 @@ void exec_raw_pulse(struct exec *ex, uint8_t channel, uint16_t half_us, const st
                      kin_palm_in_range(&s->cal[HAL_PWM_RIGHT], 2 * psi_r);
 }
 
-void exec_hold(struct exec *ex)
+FW_NOINLINE void exec_hold(struct exec *ex)
 {
     if (ex->state != EX_IDLE)
         ex->held = 1;
@@ -424,7 +443,7 @@ static EXEC_NOINLINE void go_idle(struct exec *ex)
     rate_at_goal(ex);
 }
 
-void exec_stop(struct exec *ex)
+FW_NOINLINE void exec_stop(struct exec *ex)
 {
     exec_sync_pose(ex);
     go_idle(ex);
@@ -465,11 +484,11 @@ static EXEC_NOINLINE void sync_uptime(struct exec *ex)
 {
     while (ex->ticks_seen != ex->ticks) {
         ex->ticks_seen++;
-        ex->uptime_ms += ex->tick_ms_part;
-        ex->uptime_us = (uint16_t)(ex->uptime_us + ex->tick_us_part);
-        if (ex->uptime_us >= 1000u) {
-            ex->uptime_us = (uint16_t)(ex->uptime_us - 1000u);
-            ex->uptime_ms++;
+        ex->uptime.ms += ex->tick_ms_part;
+        ex->uptime.us = (uint16_t)(ex->uptime.us + ex->tick_us_part);
+        if (ex->uptime.us >= 1000u) {
+            ex->uptime.us = (uint16_t)(ex->uptime.us - 1000u);
+            ex->uptime.ms++;
         }
     }
 }
@@ -479,18 +498,13 @@ static EXEC_NOINLINE void note_event(struct exec *ex, uint8_t ev)
     sync_uptime(ex);
     ex->events |= ev;
     ex->ev_run = ex->run_no;
-    if (ev == EXEC_EV_RUN_START) {
-        ex->ev_start_ms = ex->uptime_ms;
-        ex->ev_start_us = ex->uptime_us;
-    } else if (ev == EXEC_EV_RUN_DONE) {
-        ex->ev_done_ms = ex->uptime_ms;
-        ex->ev_done_us = ex->uptime_us;
-    }
+    if (ev != EXEC_EV_MOVE_DONE)
+        ex->ev_t[ev == EXEC_EV_RUN_START] = ex->uptime;
 }
 
 /* Switch to the move that follows (prepared by exec_poll, or now); 0 when
  * none does (a jog's end, the last run's end). */
-static EXEC_NOINLINE uint8_t take_next(struct exec *ex, const struct settings *s)
+static uint8_t take_next(struct exec *ex, const struct settings *s)
 {
     if (!ex->next_ok)
         ex->next_ok = prepare_next(ex, s);
