@@ -5,7 +5,7 @@ the tables of docs/results.md (issue 6 item 6, issue 7 item 5).
     .venv/bin/python tools/results.py [--models thesis,robust,calibrated]
         [--parts parts/house.json ...] [--trials 200] [--seed 1]
         [--mu 0.02..0.2] [--calib-error 5] [--sweep PART:EDGE:PALM]
-        [--sweep-trials 100] [--out out/results] [--doc docs/results.md --section NAME]
+        [--sweep-trials 100] [--out out/results] [--reuse] [--doc docs/results.md --section NAME]
 
 For each part and model it compiles a homing plan (unknown start) for every
 goal the model reaches (`plancc compile --all-goals`; symmetric parts with
@@ -64,8 +64,13 @@ def goals_of(part: str, model: str, extra: list[str], out: Path) -> tuple[list[s
 
 
 def verify(part: str, plan: Path, args, out: Path, sweep: bool = False,
-           calibration: str | None = None) -> dict:
+           calibration: str | None = None, plan_id: str | None = None) -> dict:
     rep = out / (plan.stem + ("-sweep" if sweep else "") + ".json")
+    if args.reuse and rep.exists():
+        doc = json.loads(rep.read_text())
+        if doc.get("plan_id") == plan_id:
+            return doc
+        raise SystemExit(f"results: --reuse: {rep} is of plan {doc.get('plan_id')}, not {plan_id}")
     cmd = plancc() + ["verify", part, str(plan), "--json", "--quiet", "-o", str(rep),
                       "--seed", str(args.seed), "--mu", args.mu]
     if sweep:
@@ -85,16 +90,25 @@ def pct(x: float) -> str:
 
 
 def first_failure(run_doc: dict) -> str:
-    """The step where most diverging trials first left the model, with the
-    transition seen most there."""
-    steps = [s for s in run_doc["steps"] if s["first_divergences"]]
-    if not steps:
+    """The step where most of the failed trials first left the plan's
+    expected states, with the transition seen most there (a trial that
+    leaves them and still ends in the goal is not counted)."""
+    by_step: dict = {}
+    for t in run_doc["trial_list"]:
+        k = t["first_divergence_step"]
+        if t["outcome"] == "success" or k is None:
+            continue
+        obs = t["observed"]
+        before = t["start"] if k == 1 else obs[k - 2]
+        by_step.setdefault(k, []).append((before, obs[k - 1]))
+    if not by_step:
         return "—"
-    s = max(steps, key=lambda s: s["first_divergences"])
-    wrong = [t for t in s["transitions"] if t["to"] not in t["expected"]]
-    t = max(wrong, key=lambda t: t["count"]) if wrong else None
-    what = f"{t['from']} → {t['to']} ({t['count']}×, expected {'/'.join(t['expected'])})" if t else ""
-    return f"step {s['step']} {s['kind']}: {s['first_divergences']} trials; {what}"
+    k = max(by_step, key=lambda k: (len(by_step[k]), -k))
+    step = run_doc["steps"][k - 1]
+    pairs = by_step[k]
+    (a, b), n = max(((p, pairs.count(p)) for p in set(pairs)), key=lambda x: (x[1], x[0]))
+    return (f"step {k} {step['kind']}: {len(pairs)} of {len(sum(by_step.values(), []))}; "
+            f"{a} → {b} ({n}×, expected {'/'.join(step['expected'])})")
 
 
 def calibration_summary(path: str) -> dict:
@@ -126,7 +140,7 @@ def calibration_summary(path: str) -> dict:
 
 
 def table(rows: list[dict]) -> list[str]:
-    out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failures start |",
+    out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failed trials first left the plan |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         run_doc = r["verify"]["runs"][0]
@@ -151,6 +165,9 @@ def main() -> int:
     ap.add_argument("--mu", default="0.02..0.2", help="friction range of the trials (default 0.02..0.2)")
     ap.add_argument("--calib-error", type=float, default=5.0, help="servo error bound of the trials (deg)")
     ap.add_argument("--out", default=str(ROOT / "out/results"))
+    ap.add_argument("--reuse", action="store_true",
+                    help="print the tables from the reports an earlier run of the same command left in "
+                         "--out (the plans are compiled again and must be the same), without simulating")
     ap.add_argument("--doc", default=None, help="replace the marked section of this Markdown file")
     ap.add_argument("--section", default="main",
                     help="the section: between <!-- results:SECTION:begin --> and <!-- results:SECTION:end -->")
@@ -179,17 +196,31 @@ def main() -> int:
                 cycle = info["cycle_time_s"]
                 print(f"[{time.time() - t0:6.0f} s] verify {stem} {model} {g} ({cycle:.0f} s cycle)", flush=True)
                 rows.append({"part": doc["part"], "model": model, "goal": g, "cycle": cycle,
-                             "verify": verify(part, plan, args, out, calibration=info.get("calibration_file"))})
+                             "verify": verify(part, plan, args, out, calibration=info.get("calibration_file"),
+                                              plan_id=info["plan_id"])})
                 if f"{stem}:{g}" in args.sweep and model == args.models.split(",")[0]:
                     sweeps.append((doc["part"], model, g, verify(part, plan, args, out, sweep=True,
-                                                                 calibration=info.get("calibration_file"))))
+                                                                 calibration=info.get("calibration_file"),
+                                                                 plan_id=info["plan_id"])))
     cmd = " ".join(["tools/results.py", "--models", args.models, "--trials", str(args.trials),
                     "--seed", str(args.seed), "--mu", args.mu, "--calib-error", f"{args.calib_error:g}"]
                    + [f"--sweep {s}" for s in args.sweep]
                    + (["--parts"] + [os.path.relpath(p, ROOT) for p in args.parts]
                       if len(args.parts) < len(glob.glob(str(ROOT / "parts/*.json"))) else []))
-    lines = [f"Measured with `.venv/bin/python {cmd}` ({time.strftime('%Y-%m-%d')}, "
-             f"{time.time() - t0:.0f} s on this machine's 2 cores).",
+    meta_path = out / "meta.json"
+    if args.reuse:
+        # the tables again from the reports of an earlier run (same plans): its command and time
+        try:
+            meta = json.loads(meta_path.read_text())
+        except (OSError, ValueError) as exc:
+            raise SystemExit(f"results: --reuse: {meta_path}: {exc}") from None
+        if meta.get("cmd") != cmd:
+            raise SystemExit(f"results: --reuse: {meta_path} is of `{meta.get('cmd')}`, not `{cmd}`")
+    else:
+        meta = {"cmd": cmd, "date": time.strftime("%Y-%m-%d"), "seconds": round(time.time() - t0)}
+        meta_path.write_text(json.dumps(meta) + "\n")
+    lines = [f"Measured with `.venv/bin/python {meta['cmd']}` ({meta['date']}, "
+             f"{meta['seconds']} s on this machine's 2 cores).",
              "", "Goals with a homing plan (unknown start) per model:", "",
              "| part | model | goals with a plan | of |", "|---|---|---|---|"]
     for name, model, k, n, sym in counts:
