@@ -79,7 +79,7 @@ echo "test-firmware: built build/palmorient-host and the unit tests (sanitizers:
 (cd build && ctest --output-on-failure)
 if [ -f build/palmorient-uno.elf ]; then
   bash tools/simavr/uno_budget.sh build/palmorient-uno.elf \
-    || echo "test-firmware: the Uno budgets above are not met yet (reported, not failed: issue 5 is open)"
+    || echo "test-firmware: the Uno budgets above are not met yet (reported, not failed: issue 5 waits for a decision on the flash budget, docs/boards/uno.md)"
 fi
 
 # ---- fuzzers -------------------------------------------------------------------
