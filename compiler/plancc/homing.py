@@ -145,11 +145,11 @@ class SetSearch:
         `narrow_deg` (the calibrated model: NARROW_DEG) first the one with
         the fewest narrow windows, counted lexicographically: fewest windows
         at the bottleneck (under M + 0.25 deg), then fewest under each of
-        `narrow_deg`, and then the shortest. A plan's success is about the product
-        of its steps' and a narrow window is where a step fails: in the
-        simulated rig the house plan to a:left with 7 windows of 0.5 deg
-        succeeded in 77 % of the trials, the one with 4 such windows and 4
-        more motions in 98 % (docs/results.md).
+        `narrow_deg`, and then the shortest. A plan's success is about the
+        product of its steps' and a narrow window is where a step fails: in
+        the simulated rig the house plan to a:left with seven 0.5 deg windows
+        (12 motions) succeeded in 77 % of 200 trials, the one with three such
+        windows (17 motions) in 99 % of 500 (docs/results.md).
 
         (One pass ordered by (margin, length) would be wrong: a set reached
         early by a long path with wide windows hides its subsets reached
