@@ -112,31 +112,16 @@ def first_failure(run_doc: dict) -> str:
 
 
 def calibration_summary(path: str) -> dict:
-    """Shares of the grid points of a calibration table (all states and
-    directions): certain, uncertain (several outcomes, no failure) and
-    unusable, with the failures seen at the unusable ones."""
+    """The shares of a calibration table's sampled grid points
+    (CalibrationTable.summary) and its number of simulations."""
     sys.path.insert(0, str(ROOT / "compiler"))
-    from plancc.calibration import FAILURES, load_table
+    from plancc.calibration import load_table
 
     t = load_table(path)
-    n = certain = uncertain = 0
-    fails: dict = {}
-    for (s, d) in t.cells:
-        for c in t.cells_along(s, d):
-            if c is None:
-                continue
-            n += 1
-            a = c.action()
-            if a is None:
-                for k in c.counts:
-                    if k in FAILURES:
-                        fails[k] = fails.get(k, 0) + 1
-            elif c.certain():
-                certain += 1
-            else:
-                uncertain += 1
-    return {"points": n, "certain": certain, "uncertain": uncertain, "unusable": n - certain - uncertain,
-            "failures": fails, "simulations": t.simulations}
+    sm = t.summary()
+    sm["points"] -= sm.pop("unsampled")
+    sm["simulations"] = t.simulations
+    return sm
 
 
 def table(rows: list[dict]) -> list[str]:

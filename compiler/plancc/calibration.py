@@ -163,6 +163,12 @@ def key_state(key: str) -> State | None:
     return State(int(e), p)
 
 
+def outcome_label(key: str, names) -> str:
+    """An outcome key for people: 'EDGE:PALM' by edge name, or the failure kind."""
+    s = key_state(key)
+    return s.label(names) if s is not None else key
+
+
 # worker globals (set by the pool initializer, or directly in-process)
 _W: dict = {}
 
@@ -256,22 +262,41 @@ class CalibrationTable:
             out[js[-1]] = got[js[-1]]
         return out
 
+    def index(self, phi: float) -> int:
+        """The grid point nearest phi (within the grid)."""
+        return min(max(int(round((phi - self.phi_lo) / self.step)), 0), self.count - 1)
+
     def outcome_frequencies(self, state: State, direction: str, phi: float) -> dict:
         """Outcome -> share of trials at the grid point nearest phi."""
-        j = int(round((phi - self.phi_lo) / self.step))
-        c = self.cell_at(state, direction, min(max(j, 0), self.count - 1))
+        c = self.cell_at(state, direction, self.index(phi))
         if c is None:
             return {}
         return {k: v / c.total for k, v in sorted(c.counts.items())}
 
-    def certain_share(self) -> float:
-        """Share of grid points (all states) whose result is certain."""
-        n = ok = 0
+    def summary(self) -> dict:
+        """Grid points over all states and directions: `points`, of which
+        `unsampled` (no result), `certain`, `uncertain` (several outcomes, no
+        failure) and `unusable` (a failure seen); `failures`: failure kind ->
+        how many unusable points saw it."""
+        out = {"points": 0, "unsampled": 0, "certain": 0, "uncertain": 0, "unusable": 0, "failures": {}}
         for (s, d) in self.cells:
             for c in self.cells_along(s, d):
-                n += 1
-                ok += bool(c is not None and c.certain())
-        return ok / n if n else 0.0
+                out["points"] += 1
+                if c is None:
+                    out["unsampled"] += 1
+                elif c.action() is None:
+                    out["unusable"] += 1
+                    for k in c.counts:
+                        if k in FAILURES:
+                            out["failures"][k] = out["failures"].get(k, 0) + 1
+                else:
+                    out["certain" if c.certain() else "uncertain"] += 1
+        return out
+
+    def certain_share(self) -> float:
+        """Share of grid points (all states) whose result is certain."""
+        sm = self.summary()
+        return sm["certain"] / sm["points"] if sm["points"] else 0.0
 
     # --- serialisation
     def as_json(self) -> dict:

@@ -202,7 +202,7 @@ def calibrated_outcomes(planner, step, names) -> dict:
     table = planner.calibration
     if table is None:
         return {}
-    from plancc.calibration import key_state
+    from plancc.calibration import outcome_label
     from plancc.homing import start_palm
 
     w = step.window
@@ -211,8 +211,7 @@ def calibrated_outcomes(planner, step, names) -> dict:
         if s.palm != start_palm(w.direction):
             continue
         freqs = table.outcome_frequencies(s, w.direction, w.phi)
-        out[s.label(names)] = {(key_state(k).label(names) if key_state(k) else k): round(v, 4)
-                               for k, v in freqs.items()}
+        out[s.label(names)] = {outcome_label(k, names): round(v, 4) for k, v in freqs.items()}
     return {"calibrated_outcomes": out}
 
 

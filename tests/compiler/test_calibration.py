@@ -398,3 +398,21 @@ def test_cells_along_is_cell_at_everywhere(table):
         along = table.cells_along(s, d)
         assert len(along) == table.count
         assert all(along[j] is table.cell_at(s, d, j) for j in range(table.count))
+
+
+def test_summary_counts_every_grid_point_once(table):
+    sm = table.summary()
+    assert sm["points"] == sum(table.count for _ in table.cells)
+    assert sm["unsampled"] + sm["certain"] + sm["uncertain"] + sm["unusable"] == sm["points"]
+    assert sm["certain"] > 0 and sm["unusable"] > 0          # fake_simulate has both
+    assert set(sm["failures"]) == {"moving"}
+    assert table.certain_share() == sm["certain"] / sm["points"]
+    # the grid point of an opening, clamped to the grid
+    assert table.index(table.phi(3) + 0.4 * table.step) == 3
+    assert table.index(-1.0) == 0 and table.index(10.0) == table.count - 1
+
+
+def test_outcome_label_names_edges_and_failures():
+    names = HOUSE.geometry.edge_names
+    assert cal.outcome_label("0:left", names) == State(0, LEFT).label(names)
+    assert cal.outcome_label("jammed", names) == "jammed"

@@ -47,6 +47,23 @@ def instances(draw):
     return states, motions, goal
 
 
+def completes(search: SetSearch, start_m: int, node: int, pred: int, direction: str) -> bool:
+    """The backchaining's start rule: a first tilt in `direction` with this
+    predecessor takes the whole start set into `node` (states on its end palm
+    stay where they are)."""
+    sp = search.palm_mask[start_palm(direction)]
+    return start_m & ~(sp | (node & ~sp)) == 0 and (start_m & sp) & ~pred == 0
+
+
+def assert_replays(steps, start: frozenset, goal: frozenset) -> None:
+    """Replayed forwards, the plan's sets chain up and end in the goal."""
+    cur = start
+    for s in steps:
+        assert s.before == cur
+        cur = s.after
+    assert cur <= goal
+
+
 def oracle(search: SetSearch, start_m: int, goal_m: int):
     """Best (margin, -length), or None: for each margin threshold from the
     largest down, a breadth-first search over the sets themselves (a set is
@@ -78,8 +95,7 @@ def oracle(search: SetSearch, start_m: int, goal_m: int):
                 for d, pred, w in runs(node):
                     if round(w.margin_deg, 9) < m:
                         continue
-                    sp = search.palm_mask[start_palm(d)]
-                    if start_m & ~(sp | (node & ~sp)) == 0 and (start_m & sp) & ~pred == 0:
+                    if completes(search, start_m, node, pred, d):
                         return (m, -length)
                     if pred not in seen:
                         seen.add(pred)
@@ -106,11 +122,7 @@ def test_search_is_the_most_robust_then_shortest(inst):
     got = (round(min(s.window.margin_deg for s in steps), 9), -len(steps))
     assert got == want
     # and the plan does what it says: replayed forwards, the start set ends in the goal
-    cur = start
-    for s in steps:
-        assert s.before == cur
-        cur = s.after
-    assert cur <= goal
+    assert_replays(steps, start, goal)
 
 
 NARROW = (8.0, 16.0)
@@ -134,12 +146,11 @@ def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
             continue
         done.add(node)
         for d in (CW, CCW):
-            sp = search.palm_mask[start_palm(d)]
             for pred, w in search._runs(node, d):
                 if w.margin_deg < m_star - 1e-9:
                     continue
                 k = tuple(n + (w.margin_deg < t) for n, t in zip(label, bins)) + (label[-1] + 1,)
-                if start_m & ~(sp | (node & ~sp)) == 0 and (start_m & sp) & ~pred == 0:
+                if completes(search, start_m, node, pred, d):
                     heapq.heappush(heap, (k, -1))
                 heapq.heappush(heap, (k, pred))
     return None
@@ -164,8 +175,4 @@ def test_calibrated_search_has_the_fewest_narrow_windows(inst):
     got = tuple(sum(s.window.margin_deg < t for s in steps) for t in bins) + (len(steps),)
     assert got == oracle_narrow(search, search.mask(start), search.mask(goal), m_star)
     assert len(steps) >= len(base)
-    cur = start
-    for s in steps:
-        assert s.before == cur
-        cur = s.after
-    assert cur <= goal
+    assert_replays(steps, start, goal)
