@@ -4,8 +4,9 @@ The geometric model says which transitions are possible; which cone opening
 inside an interval survives real dynamics is measured here, in the simulated
 rig (plancc.sim). For every rest state and the tilt that starts on its palm,
 the opening phi is sampled on a grid; at each sampled opening a batch of
-trials runs the squeeze that brings the cone to phi followed by the tilt,
-over the declared uncertainty (friction, restitution, servo error, start
+trials runs the squeeze that brings the cone to phi, the tilt and the
+release that opens the cone again (what a calibrated plan does around each
+tilt), over the declared uncertainty (friction, restitution, servo error, start
 position along the palm). The outcomes are counted per opening.
 
 Sampling is adaptive: a coarse grid first, then the opening half-way between
@@ -45,7 +46,8 @@ from plancc.states import CCW, CW, LEFT, RIGHT, State, tilt_direction_from
 from plancc.transitions import Motion
 
 CERTAIN = 0.995          # share of one outcome that makes a cell certain
-FORMAT = 1               # of the cache files; bump when the table's meaning changes
+FORMAT = 2               # of the cache files; bump when the table's meaning changes
+#                          (2: trials end with the release, classified after it)
 FAILURES = ("fell_off", "jammed", "moving", "no_fit")  # no_fit: the part cannot sit there
 SAMPLE_RATE_HZ = 100.0   # the commanded trajectory handed to the simulator
 
@@ -61,7 +63,8 @@ class Uncertainty:
     part dropped into the loading V slides there); trials: per sampled opening;
     coarse_deg / fine_deg: the first grid and the finest spacing; omega: the
     palm speed of the calibration tilts (rad/s); squeeze_deg: how much wider
-    the cone is before the squeeze that brings it to phi.
+    the cone is before the squeeze that brings it to phi, and after the
+    release that follows the tilt; dwell: after the tilt and after the release (s).
     """
 
     mu: tuple[float, float] = (0.02, 0.2)
@@ -128,23 +131,35 @@ def trial_physics(unc: Uncertainty, state: State, direction: str, phi_index: int
             for i in range(k)]
 
 
-def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig) -> Plan:
-    """The commanded motion of one calibration trial: the start palm level at a
-    cone squeeze_deg wider, the squeeze to phi holding that palm, the tilt."""
-    on_left = state.palm == LEFT
-    lo, hi = rig.tilt_phi_range()
-    phi0 = min(phi + math.radians(unc.squeeze_deg), math.pi - 1e-3)
-    phi0 = max(phi0, phi)
+def release_phi(phi: float, squeeze_deg: float) -> float:
+    """The opening a release after a tilt at phi goes to (and a squeeze to phi
+    starts from): squeeze_deg wider, short of pi."""
+    return max(min(phi + math.radians(squeeze_deg), math.pi - 1e-3), phi)
 
-    def level(p):
-        return beta_max(p) if on_left else -beta_max(p)
+
+def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig) -> Plan:
+    """The commanded motion of one calibration trial, what a calibrated plan
+    does around each tilt (plancc.planner): the start palm level at a cone
+    squeeze_deg wider, the squeeze to phi holding that palm, the tilt, and the
+    release: the cone opens squeeze_deg again, holding the palm the part
+    landed on level, which lets a part that ended wedged against the upper
+    palm fall onto the lower one. The trial is classified after the release."""
+    on_left = state.palm == LEFT
+    phi0 = release_phi(phi, unc.squeeze_deg)
+
+    def level(p, left):
+        return beta_max(p) if left else -beta_max(p)
 
     steps = []
     if phi0 - phi > 1e-6:
         steps.append(PlanStep("SQUEEZE_HOLD_LEFT" if on_left else "SQUEEZE_HOLD_RIGHT", phi,
-                              level(phi), unc.omega, 0.1))
-    steps.append(PlanStep("TILT_CW" if on_left else "TILT_CCW", phi, -level(phi), unc.omega, unc.dwell))
-    return Plan(steps=tuple(steps), load_phi=phi0, load_beta=level(phi0), accel=unc.accel,
+                              level(phi, on_left), unc.omega, 0.1))
+    steps.append(PlanStep("TILT_CW" if on_left else "TILT_CCW", phi, level(phi, not on_left),
+                          unc.omega, unc.dwell))
+    if phi0 - phi > 1e-6:
+        steps.append(PlanStep("SQUEEZE_HOLD_RIGHT" if on_left else "SQUEEZE_HOLD_LEFT", phi0,
+                              level(phi0, not on_left), unc.omega, unc.dwell))
+    return Plan(steps=tuple(steps), load_phi=phi0, load_beta=level(phi0, on_left), accel=unc.accel,
                 start=state, goal=state, edge_count=1, mu_max=unc.mu[1], restitution=unc.restitution[1],
                 fingerprint=0, margin_min_deg=0.0)
 

@@ -125,6 +125,7 @@ def _planner(args):
     from plancc.planner import Planner, PlanOptions
 
     part, rig, mu_max = _load_inputs(args)
+    _check_states(args, part)   # before a calibration of minutes, not after
     e = args.restitution
     if e is None:
         e = part.restitution if part.restitution is not None else 0.1
@@ -148,6 +149,17 @@ def _planner(args):
     if not args.no_cache:
         planner.calibration_file = cache_path(part.geometry, rig, rests, unc)
     return part, planner
+
+
+def _check_states(args, part) -> None:
+    """ArgumentError when --goal or --start names no rest state of the part."""
+    from plancc.transitions import rest_states
+
+    if getattr(args, "goal", None) is not None:
+        _state(part, args.goal, "--goal")
+    start = getattr(args, "start", "unknown")
+    if start != "unknown" and _state(part, start, "--start") not in rest_states(part.geometry):
+        raise ArgumentError("plancc", "--start", f"{start} is not a rest state of the part")
 
 
 def _state(part, text, what):

@@ -136,7 +136,7 @@ class SetSearch:
                     phi += 1e-6
                 yield cur, Window(direction, lo, hi, phi, margin)
 
-    def search(self, start: frozenset, goal: frozenset) -> list[Step] | None:
+    def search(self, start: frozenset, goal: frozenset, max_motions: int | None = None) -> list[Step] | None:
         """The most robust plan taking every state of `start` into `goal`.
 
         Two passes. First the best smallest margin M over all plans (a
@@ -150,6 +150,10 @@ class SetSearch:
         the simulated rig the house plan to a:left with seven 0.5 deg windows
         (12 motions) succeeded in 77 % of 200 trials, the one with three such
         windows (17 motions) in 99 % of 500 (docs/results.md).
+
+        When that plan has more than `max_motions` motions (what a plan file
+        holds), the shortest plan of margin at least M is returned instead
+        (it may be longer still; the caller rejects it).
 
         (One pass ordered by (margin, length) would be wrong: a set reached
         early by a long path with wide windows hides its subsets reached
@@ -175,7 +179,12 @@ class SetSearch:
 
         found = self._best(start_m, goal_m, (0,) * (len(bins) + 1) + (-math.inf,), narrow_counts,
                            m_star - 1e-9)
-        return self._plan(found[1], start_m)
+        steps = self._plan(found[1], start_m)
+        if bins and max_motions is not None and len(steps) > max_motions:
+            bins = []
+            found = self._best(start_m, goal_m, (0, -math.inf), narrow_counts, m_star - 1e-9)
+            steps = self._plan(found[1], start_m)
+        return steps
 
     def _best(self, start_m: int, goal_m: int, label0: tuple, extend, floor: float):
         """Best-first backchaining from the goal: labels (smaller first) start

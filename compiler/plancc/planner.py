@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from plancc.analysis import Analysis, analyze
+from plancc.calibration import release_phi
 from plancc.friction import FrictionRule, thesis_friction_rule
 from plancc.geometry import PartGeometry, mirror_edge, resting_frame
 from plancc.homing import NARROW_DEG, SetSearch, Step, Window, middle_opening, start_palm
@@ -32,13 +33,15 @@ from plancc.tilting import Tilter
 from plancc.rig import Rig
 from plancc.speed import impact_cos_alpha, impact_speed_limit, point_mass_tilt
 from plancc.stability import edge_support
-from plancc.states import CW, LEFT, State
+from plancc.states import CW, LEFT, RIGHT, State
 from plancc.symmetry import rotational_symmetries
 from plancc.trajectory import duration
 from plancc.transitions import Motion, theorem16_motions
 
 MODEL_TRANSITIONS = {"robust": "quasistatic", "thesis": "lemma9", "calibrated": "quasistatic"}
-MAX_PLAN_MOTIONS = 25  # a plan of 25 motions needs at most 50 steps of 52
+MAX_PLAN_MOTIONS = 25  # a plan of 25 motions needs at most 51 steps of 52
+# a calibrated plan has a release, a squeeze and a tilt per motion (3n steps)
+MAX_PLAN_MOTIONS_CALIBRATED = 17
 
 
 @dataclass(frozen=True)
@@ -294,8 +297,9 @@ class Planner:
         if goal not in self.rests:
             res.reason = "not a rest state: the part cannot stay on that edge"
             return res
-        steps = self.search.search(starts, goal_set)
-        if steps is None or len(steps) > MAX_PLAN_MOTIONS:
+        most = MAX_PLAN_MOTIONS_CALIBRATED if self.opts.model == "calibrated" else MAX_PLAN_MOTIONS
+        steps = self.search.search(starts, goal_set, max_motions=most)
+        if steps is None or len(steps) > most:
             res.reason = self.explain(goal, start, steps)
             return res
         res.reachable = True
@@ -346,20 +350,37 @@ class Planner:
         if start is None and self.opts.settle > 0:
             # let a part dropped into the loading V slide down to the hinge first
             out.append(PlanStep("MOVE", load[0], load[1], self.rig.omega_max, self.opts.settle))
+        # the calibrated model's trials end with a release and start from a
+        # cone squeeze_deg wider (plancc.calibration.trial_plan): so does the plan
+        release = self.opts.model == "calibrated"
+        sq = self.calibration.uncertainty.squeeze_deg if release else 0.0
+
+        def squeeze(palm, phi, dwell):
+            bm = beta_max(phi)
+            out.append(PlanStep("SQUEEZE_HOLD_LEFT" if palm == LEFT else "SQUEEZE_HOLD_RIGHT", phi,
+                                bm if palm == LEFT else -bm, self.rig.omega_max, dwell))
+
         phi_prev = first.phi
         for i, info in enumerate(res.steps):
             w = info.window
             on = start_palm(w.direction)
-            if i > 0 and abs(w.phi - phi_prev) > 1e-9:
-                bm = beta_max(w.phi)
-                kind = "SQUEEZE_HOLD_LEFT" if on == LEFT else "SQUEEZE_HOLD_RIGHT"
-                out.append(PlanStep(kind, w.phi, bm if on == LEFT else -bm, self.rig.omega_max,
-                                    self.opts.dwell_squeeze))
+            if i > 0 and release:
+                # open (the release of the last tilt) to squeeze_deg above both
+                # openings, then squeeze to this one
+                top = release_phi(max(phi_prev, w.phi), sq)
+                squeeze(on, top, self.opts.dwell_tilt)
+                if top - w.phi > 1e-9:
+                    squeeze(on, w.phi, self.opts.dwell_squeeze)
+            elif i > 0 and abs(w.phi - phi_prev) > 1e-9:
+                squeeze(on, w.phi, self.opts.dwell_squeeze)
             bm = beta_max(w.phi)
             kind = "TILT_CW" if w.direction == CW else "TILT_CCW"
             out.append(PlanStep(kind, w.phi, -bm if w.direction == CW else bm, info.omega,
                                 self.opts.dwell_tilt))
             phi_prev = w.phi
+        if release:
+            last = res.steps[-1].window.direction
+            squeeze(RIGHT if last == CW else LEFT, release_phi(phi_prev, sq), self.opts.dwell_tilt)
         return Plan(steps=tuple(out), load_phi=load[0], load_beta=load[1], accel=self.opts.accel,
                     start=start, goal=res.goal, edge_count=self.geom.n, mu_max=self.mu_max,
                     restitution=self.e, fingerprint=fingerprint(self.geom, self.rig),
@@ -394,7 +415,9 @@ class Planner:
         names = self.geom.edge_names
         starts = frozenset(self.rests) if start is None else frozenset([start])
         if steps is not None:
-            return f"the shortest plan needs {len(steps)} motions, more than a plan file holds"
+            most = MAX_PLAN_MOTIONS_CALIBRATED if self.opts.model == "calibrated" else MAX_PLAN_MOTIONS
+            return (f"the shortest plan at the best margin needs {len(steps)} motions, more than "
+                    f"a plan file holds ({most} in this model)")
         orbit = self.orbit(goal)
         # what counts as reaching the goal: with --modulo-symmetry, its orbit
         target = orbit if self.opts.modulo_symmetry else frozenset([goal])

@@ -13,6 +13,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
+import numpy as np
 import pytest
 
 from plancc import calibration as cal
@@ -42,7 +43,7 @@ def fake_simulate(geom, rig, rows, start, physics, **kw):
     """Destination edge +1 below B1 and +2 above, on the other palm; within
     2 deg + 10 deg * mu of B2 the part 'keeps moving'; at high mu below 60 deg
     it may stay where it was (an uncertain, failure-free cell)."""
-    phi = float(rows[-1, 1])
+    phi = float(rows[:, 1].min())   # the tilt's opening (the trial squeezes to it, then releases)
     if abs(phi - B2) < math.radians(2.0 + 10.0 * physics.mu):
         return FakeOutcome("moving", None)
     if phi < math.radians(60.0) and physics.mu > 0.15:
@@ -61,7 +62,7 @@ def geometric_simulate(geom, rig, rows, start, physics, **kw):
     from plancc.tilting import Tilter
 
     t = _TILTERS.setdefault(id(geom), Tilter(geom))
-    phi = float(rows[-1, 1])
+    phi = float(rows[:, 1].min())   # the tilt's opening (the trial squeezes to it, then releases)
     res = t.outcome(start, phi)
     near = t.outcome(start, phi - math.radians(3.0 + 20.0 * physics.mu))
     if near.state != res.state:
@@ -118,18 +119,32 @@ def test_trial_physics_is_a_latin_hypercube_and_reproducible():
     assert cal.trial_physics(replace(unc, seed=1), State(0, LEFT), CW, 17) != p1
 
 
-def test_trial_plan_squeezes_then_tilts_within_the_rig():
-    from plancc.trajectory import palm_extremes
+def test_trial_plan_squeezes_tilts_and_releases_within_the_rig():
+    from plancc.trajectory import palm_extremes, sample, segments
 
     for s in (State(0, LEFT), State(1, RIGHT)):
         for deg in (31.0, 90.0, 170.0):
-            plan = cal.trial_plan(math.radians(deg), s, cal.Uncertainty(), RIG)
-            kinds = [st.kind for st in plan.steps]
-            assert kinds[-1] == ("TILT_CW" if s.palm == LEFT else "TILT_CCW")
+            phi = math.radians(deg)
+            unc = cal.Uncertainty()
+            plan = cal.trial_plan(phi, s, unc, RIG)
+            tilt = "TILT_CW" if s.palm == LEFT else "TILT_CCW"
+            hold_start, hold_land = (("SQUEEZE_HOLD_LEFT", "SQUEEZE_HOLD_RIGHT") if s.palm == LEFT
+                                     else ("SQUEEZE_HOLD_RIGHT", "SQUEEZE_HOLD_LEFT"))
+            assert [st.kind for st in plan.steps] == [hold_start, tilt, hold_land]
+            top = cal.release_phi(phi, unc.squeeze_deg)
+            assert top == pytest.approx(min(phi + math.radians(20.0), math.pi - 1e-3))
+            assert plan.load_phi == top and plan.steps[-1].phi == top
+            assert [st.phi for st in plan.steps[:2]] == [phi, phi]
             ext = palm_extremes(plan)
             assert RIG.left_range[0] - 1e-9 <= ext["psi_left"][0] and ext["psi_left"][1] <= math.pi + 1e-9
             assert -1e-9 <= ext["psi_right"][0] and ext["psi_right"][1] <= RIG.right_range[1] + 1e-9
-            assert all(abs(st.phi - math.radians(deg)) < 1e-12 for st in plan.steps)
+            # the release keeps the landing palm level: psi_R = 0 after a cw tilt, psi_L = pi after ccw
+            rows = sample(plan, 100.0)
+            t_tilt_end = sum(seg.duration + seg.dwell for seg in segments(plan)[:2])
+            after = rows[rows[:, 0] >= t_tilt_end - 1e-9]
+            col, level = (4, 0.0) if s.palm == LEFT else (3, math.pi)
+            assert len(after) and np.allclose(after[:, col], level, atol=1e-6)
+            assert rows[-1, 1] == pytest.approx(top)
 
 
 def test_refinement_finds_the_change_to_a_fine_step(table):
@@ -388,7 +403,7 @@ def test_calibrated_analysis_follows_the_table(table, tmp_path):
     f.write_text("[1, 2")
     with pytest.raises(ValueError, match="not JSON"):
         cal.load_table(f)
-    f.write_text('{"format": 1}')
+    f.write_text(json.dumps({"format": cal.FORMAT}))
     with pytest.raises(ValueError, match="not a calibration table"):
         cal.load_table(f)
 

@@ -262,9 +262,21 @@ def test_cli_unreachable_goal_exits_3_with_a_reason(capsys):
     assert code == 3 and len(err) == 1 and "frictionally unstable" in err[0]
 
 
-def test_cli_bad_goal_exits_2(capsys):
+def test_cli_bad_goal_exits_2_before_any_calibration(tmp_path, monkeypatch, capsys):
+    """The default model calibrates for minutes on an empty cache: a bad --goal
+    or --start must be refused first."""
+    from plancc import calibration
+
+    def no_calibration(*a, **kw):
+        raise AssertionError("calibrated before checking the arguments")
+
+    monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path / "empty-cache"))
+    monkeypatch.setattr(calibration, "build_table", no_calibration)
     assert main([str(ROOT / "parts/house.json"), "--goal", "z:left"]) == 2
     assert main([str(ROOT / "parts/house.json"), "--start", "a:up"]) == 2
+    assert main([str(ROOT / "parts/triangle.json"), "--start", "0:left", "--model", "thesis"]) in (0, 3)
+    err = capsys.readouterr().err
+    assert "--goal" in err and "--start" in err
 
 
 def test_cli_all_goals_report(tmp_path, capsys):
