@@ -219,7 +219,8 @@ def make_setup(plan, geom, rig, rate_hz: float = DEFAULT_RATE_HZ, goal_set=None,
 
     a = plan_analysis(plan, geom, rig) if analysis is None else analysis
     starts = start_set(plan, geom)
-    expected = {s: expected_after_steps(plan, propagate(plan, a, starts)) for s in starts}
+    released = type(a).__name__ == "CalibratedAnalysis"   # its outcomes are after the release
+    expected = {s: expected_after_steps(plan, propagate(plan, a, starts), released) for s in starts}
     segs = tr.segments(plan)
     return Setup(geom=geom, rig=rig, samples=tr.sample(plan, rate_hz),
                  goal_set=frozenset([plan.goal]) if goal_set is None else frozenset(goal_set),
@@ -228,13 +229,22 @@ def make_setup(plan, geom, rig, rate_hz: float = DEFAULT_RATE_HZ, goal_set=None,
                  physics=physics or PhysicsSettings())
 
 
-def expected_after_steps(plan, propagated) -> tuple:
+RELEASE_AFTER = {"TILT_CW": "SQUEEZE_HOLD_RIGHT", "TILT_CCW": "SQUEEZE_HOLD_LEFT"}
+
+
+def expected_after_steps(plan, propagated, released: bool = False) -> tuple:
     """The per-step expected sets of a trial, from `propagate` over the
     plan's whole start set: a plan promises where the set goes, so a trial
     that moves to another state of the set has not left the plan. Of a
     homing plan (unknown start) the steps before its first tilt or squeeze
     (the settle at the loading V) expect nothing in particular: the part
-    lies in the V, possibly touching both palms, which is no rest state."""
+    lies in the V, possibly touching both palms, which is no rest state.
+
+    `released` (a calibrated plan, whose table classifies each tilt after
+    the release that follows it, docs/calibration.md): a tilt followed by a
+    release (a squeeze that opens the cone holding the palm the tilt
+    levelled) expects nothing in particular either; its outcome is expected
+    after the release."""
     from plancc.explain import UNMODELLED
 
     out = [frozenset(e["states"]) for e in propagated]
@@ -243,6 +253,10 @@ def expected_after_steps(plan, propagated) -> tuple:
             if step.kind != "MOVE":
                 break
             out[i] = frozenset([UNMODELLED])
+    if released:
+        for i, (step, nxt) in enumerate(zip(plan.steps, plan.steps[1:])):
+            if RELEASE_AFTER.get(step.kind) == nxt.kind and nxt.phi > step.phi:
+                out[i] = frozenset([UNMODELLED])
     return tuple(out)
 
 

@@ -399,6 +399,33 @@ def expected_counts(params, setup):
     return out
 
 
+def test_a_calibrated_plans_tilt_is_judged_after_its_release():
+    """A calibrated table classifies a tilt after the release that follows it:
+    the tilt's own end (the part may still lean against the upper palm) is
+    unmodelled, the release expects the tilt's outcome. A squeeze that opens
+    the cone after a tilt in a geometric plan is judged as before."""
+    from plancc.explain import UNMODELLED
+    from plancc.planfile import Plan, Step
+
+    a, b = State(0, LEFT), State(1, RIGHT)
+    bm = lambda p: (math.pi - p) / 2  # noqa: E731  (beta_max)
+    phi, top = math.radians(60), math.radians(80)
+    steps = (Step("TILT_CW", phi, -bm(phi), 0.5, 0.5), Step("SQUEEZE_HOLD_RIGHT", top, -bm(top), 0.5, 0.5),
+             Step("SQUEEZE_HOLD_RIGHT", phi, -bm(phi), 0.5, 0.1))
+    plan = Plan(steps=steps, load_phi=phi, load_beta=bm(phi), accel=1.0, start=a, goal=b, edge_count=5,
+                mu_max=0.2, restitution=0.1, fingerprint=0, margin_min_deg=1.0)
+    prop = [{"states": [b]}, {"states": [b]}, {"states": [b]}]
+    assert vf.expected_after_steps(plan, prop) == (frozenset([b]),) * 3
+    assert vf.expected_after_steps(plan, prop, released=True) == (frozenset([UNMODELLED]),
+                                                                  frozenset([b]), frozenset([b]))
+    # a squeeze that narrows, or holds the other palm, is no release
+    from dataclasses import replace
+
+    narrowing = replace(plan, steps=(steps[0], Step("SQUEEZE_HOLD_RIGHT", math.radians(50),
+                                                    -bm(math.radians(50)), 0.5, 0.1)))
+    assert vf.expected_after_steps(narrowing, prop[:2], released=True) == (frozenset([b]),) * 2
+
+
 @pytest.mark.parametrize("case", ["house-known-a-to-e", "rectangle-homing-a-left"])
 def test_summary_counts_what_the_fake_did(setups, case):
     part, rig, plan, su = setups[case]
