@@ -219,7 +219,9 @@ def make_setup(plan, geom, rig, rate_hz: float = DEFAULT_RATE_HZ, goal_set=None,
 
     a = plan_analysis(plan, geom, rig) if analysis is None else analysis
     starts = start_set(plan, geom)
-    released = type(a).__name__ == "CalibratedAnalysis"   # its outcomes are after the release
+    from plancc.calibration import CalibratedAnalysis
+
+    released = isinstance(a, CalibratedAnalysis)   # its outcomes are after the release
     expected = {s: expected_after_steps(plan, propagate(plan, a, starts), released) for s in starts}
     segs = tr.segments(plan)
     return Setup(geom=geom, rig=rig, samples=tr.sample(plan, rate_hz),

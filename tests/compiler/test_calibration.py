@@ -252,6 +252,32 @@ def replay(table, plan_steps, starts):
     return cur
 
 
+def assert_released(plan, tilt_phis, squeeze_deg):
+    """A calibrated plan does around each tilt what its calibration trials did:
+    every tilt is followed by a release (the landing palm held level, the cone
+    squeeze_deg wider than this tilt's and the next one's opening, short of
+    pi) and the next tilt's squeeze comes from there; the file is valid."""
+    from plancc.planfile import decode_plan, encode_plan
+
+    steps = list(plan.steps)
+    if steps[0].kind == "MOVE":
+        steps = steps[1:]
+    tilts = [k for k, st in enumerate(steps) if st.kind.startswith("TILT")]
+    assert [steps[k].phi for k in tilts] == pytest.approx(tilt_phis)
+    assert len(steps) <= 3 * len(tilts) and tilts[0] == 0
+    for n, k in enumerate(tilts):
+        rel = steps[k + 1]
+        assert rel.kind == ("SQUEEZE_HOLD_RIGHT" if steps[k].kind == "TILT_CW" else "SQUEEZE_HOLD_LEFT")
+        nxt = tilt_phis[n + 1] if n + 1 < len(tilts) else tilt_phis[n]
+        want = min(max(steps[k].phi, nxt) + math.radians(squeeze_deg), math.pi - 1e-3)
+        assert rel.phi == pytest.approx(want)
+        between = steps[k + 1:tilts[n + 1]] if n + 1 < len(tilts) else steps[k + 1:]
+        assert all(st.kind == rel.kind for st in between) and len(between) <= 2
+    assert steps[-1].kind.startswith("SQUEEZE")
+    back = decode_plan(encode_plan(plan))   # raises if the file's own checks fail
+    assert [st.kind for st in back.steps] == [st.kind for st in plan.steps]
+
+
 def test_a_plan_on_the_table_replays_through_it():
     pytest.importorskip("plancc.sim")
     geom = HOUSE.geometry
@@ -269,6 +295,7 @@ def test_a_plan_on_the_table_replays_through_it():
         assert replay(table, res.steps, p.rests) == {goal}
         for info in res.steps:
             assert info.omega <= unc.omega + 1e-12
+        assert_released(res.plan, [i.window.phi for i in res.steps], unc.squeeze_deg)
     assert reached > 0
     with pytest.raises(ValueError):
         Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="calibrated"))

@@ -176,3 +176,29 @@ def test_calibrated_search_has_the_fewest_narrow_windows(inst):
     assert got == oracle_narrow(search, search.mask(start), search.mask(goal), m_star)
     assert len(steps) >= len(base)
     assert_replays(steps, start, goal)
+
+
+@settings(max_examples=300, deadline=None)
+@given(instances(), st.integers(0, 3))
+def test_a_plan_too_long_for_the_file_falls_back_to_the_shortest(inst, slack):
+    """With max_motions under the fewest-narrow-windows plan's length, the
+    search returns the shortest plan of the best margin (the plain search's
+    length, the oracle's); with room to spare it changes nothing."""
+    states, motions, goal = inst
+    plain = SetSearch(states, motions, middle_opening, math.radians(10))
+    search = SetSearch(states, motions, middle_opening, math.radians(10), NARROW)
+    start = frozenset(states)
+    base, narrow = plain.search(start, goal), search.search(start, goal)
+    if not narrow:
+        return
+    m_star = min(s.window.margin_deg for s in base)
+    limit = len(base) + slack
+    got = search.search(start, goal, max_motions=limit)
+    if len(narrow) <= limit:
+        assert got == narrow
+    else:
+        assert len(got) == len(base)
+        assert abs(min(s.window.margin_deg for s in got) - m_star) < 1e-9
+        assert_replays(got, start, goal)
+    # a limit under the shortest plan still gives the shortest (the caller rejects it)
+    assert len(search.search(start, goal, max_motions=len(base) - 1)) == len(base)
