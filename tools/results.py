@@ -86,7 +86,9 @@ def verify(part: str, plan: Path, args, out: Path, sweep: bool = False,
 
 
 def pct(x: float) -> str:
-    return f"{100 * x:.0f} %"
+    """A share in per cent to one decimal ("99.8 %"), whole ones without it."""
+    t = f"{100 * x:.1f}"
+    return f"{t[:-2] if t.endswith('.0') else t} %"
 
 
 def first_failure(run_doc: dict) -> str:
