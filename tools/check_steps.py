@@ -9,8 +9,8 @@ at the chosen opening against what the check sees (docs/results.md).
 The plan is the one `plancc compile PART --goal GOAL [options]` makes (its
 cached table: built first if needed). The check trials are a Latin
 hypercube over the same uncertainty as the calibration's, from another seed,
-through the same single-tilt simulation (plancc.calibration: a squeeze from
-a cone 20 deg wider, then the tilt, the start palm level). Exit 0; 2 on bad
+through the same trial (plancc.calibration.trial_plan: the start palm level,
+a squeeze from a cone 20 deg wider, the tilt, the release). Exit 0; 2 on bad
 arguments.
 """
 
