@@ -3,7 +3,7 @@
 it on the host build of the firmware, and check the servo outputs against
 the compiler's reference trajectory.
 
-    .venv/bin/python tools/demo.py [--part parts/house.json] [--model thesis] [--out out/]
+    .venv/bin/python tools/demo.py [--part parts/house.json] [--model thesis|robust|calibrated] [--out out/]
 
 1. `plancc PART -o OUT/plan.bin` (a homing plan, unknown start);
 2. builds build/palmorient-host if needed (CMake), starts it on a pty in
@@ -44,7 +44,8 @@ def pulse(psi_rad: float, palm: str) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--part", default=str(ROOT / "parts/house.json"))
-    ap.add_argument("--model", default="thesis", choices=("thesis", "robust"))
+    ap.add_argument("--model", default="thesis", choices=("thesis", "robust", "calibrated"),
+                    help="planning model (default thesis: no calibration needed; calibrated: minutes the first time)")
     ap.add_argument("--out", default=str(ROOT / "out"))
     args = ap.parse_args()
     out = Path(args.out)
