@@ -147,9 +147,10 @@ class SetSearch:
         at the bottleneck (under M + 0.25 deg), then fewest under each of
         `narrow_deg`, and then the shortest. A plan's success is about the
         product of its steps' and a narrow window is where a step fails: in
-        the simulated rig the house plan to a:left with seven 0.5 deg windows
-        (12 motions) succeeded in 77 % of 200 trials, the one with three such
-        windows (17 motions) in 99 % of 500 (docs/results.md).
+        the simulated rig, on a calibration table of format 1, the house plan
+        to a:left with seven 0.5 deg windows (12 motions) succeeded in 77 % of
+        200 trials, the one with three such windows (17 motions) in 99 % of
+        500 (docs/calibration.md).
 
         When that plan has more than `max_motions` motions (what a plan file
         holds), the shortest plan of margin at least M is returned instead
