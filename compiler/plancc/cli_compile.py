@@ -241,9 +241,7 @@ def run_compile(args) -> int:
 
     part, planner = _planner(args)
     names = part.geometry.edge_names
-    start = None if args.start == "unknown" else _state(part, args.start, "--start")
-    if start is not None and start not in planner.rests:
-        raise ArgumentError("plancc", "--start", f"{args.start} is not a rest state of the part")
+    start = None if args.start == "unknown" else _state(part, args.start, "--start")  # checked by _planner
 
     if args.all_goals:
         results = [planner.plan(g, start) for g in planner.rests]

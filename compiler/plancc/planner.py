@@ -289,6 +289,11 @@ class Planner:
         return frozenset(State((goal.edge + k) % n, goal.palm)
                          for k in rotational_symmetries(self.geom))
 
+    @property
+    def max_motions(self) -> int:
+        """The most motions a plan of this model fits in a plan file."""
+        return MAX_PLAN_MOTIONS_CALIBRATED if self.opts.model == "calibrated" else MAX_PLAN_MOTIONS
+
     def plan(self, goal: State, start: State | None = None) -> GoalResult:
         """A plan from `start` (None: any rest state, as after a drop) to `goal`."""
         starts = frozenset(self.rests) if start is None else frozenset([start])
@@ -297,9 +302,8 @@ class Planner:
         if goal not in self.rests:
             res.reason = "not a rest state: the part cannot stay on that edge"
             return res
-        most = MAX_PLAN_MOTIONS_CALIBRATED if self.opts.model == "calibrated" else MAX_PLAN_MOTIONS
-        steps = self.search.search(starts, goal_set, max_motions=most)
-        if steps is None or len(steps) > most:
+        steps = self.search.search(starts, goal_set, max_motions=self.max_motions)
+        if steps is None or len(steps) > self.max_motions:
             res.reason = self.explain(goal, start, steps)
             return res
         res.reachable = True
@@ -415,9 +419,8 @@ class Planner:
         names = self.geom.edge_names
         starts = frozenset(self.rests) if start is None else frozenset([start])
         if steps is not None:
-            most = MAX_PLAN_MOTIONS_CALIBRATED if self.opts.model == "calibrated" else MAX_PLAN_MOTIONS
             return (f"the shortest plan at the best margin needs {len(steps)} motions, more than "
-                    f"a plan file holds ({most} in this model)")
+                    f"a plan file holds ({self.max_motions} in this model)")
         orbit = self.orbit(goal)
         # what counts as reaching the goal: with --modulo-symmetry, its orbit
         target = orbit if self.opts.modulo_symmetry else frozenset([goal])

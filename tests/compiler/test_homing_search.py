@@ -156,14 +156,20 @@ def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
     return None
 
 
-@settings(max_examples=300, deadline=None)
-@given(instances())
-def test_calibrated_search_has_the_fewest_narrow_windows(inst):
+def plain_and_narrow(inst):
+    """(search with NARROW, start set, goal, the plain search's plan, the
+    narrow search's plan) of an instance."""
     states, motions, goal = inst
     plain = SetSearch(states, motions, middle_opening, math.radians(10))
     search = SetSearch(states, motions, middle_opening, math.radians(10), NARROW)
     start = frozenset(states)
-    base, steps = plain.search(start, goal), search.search(start, goal)
+    return search, start, goal, plain.search(start, goal), search.search(start, goal)
+
+
+@settings(max_examples=300, deadline=None)
+@given(instances())
+def test_calibrated_search_has_the_fewest_narrow_windows(inst):
+    search, start, goal, base, steps = plain_and_narrow(inst)
     assert (base is None) == (steps is None)
     if not steps:
         return
@@ -184,11 +190,7 @@ def test_a_plan_too_long_for_the_file_falls_back_to_the_shortest(inst, slack):
     """With max_motions under the fewest-narrow-windows plan's length, the
     search returns the shortest plan of the best margin (the plain search's
     length, the oracle's); with room to spare it changes nothing."""
-    states, motions, goal = inst
-    plain = SetSearch(states, motions, middle_opening, math.radians(10))
-    search = SetSearch(states, motions, middle_opening, math.radians(10), NARROW)
-    start = frozenset(states)
-    base, narrow = plain.search(start, goal), search.search(start, goal)
+    search, start, goal, base, narrow = plain_and_narrow(inst)
     if not narrow:
         return
     m_star = min(s.window.margin_deg for s in base)
