@@ -20,6 +20,15 @@ still moving) among the outcomes makes the cell unusable for that state.
 `calibrated_motions` turns the table into the Theorem-16-style motions the
 plan search (plancc.homing.SetSearch) runs on.
 
+A slower speed (`Uncertainty.slow_omega`, off by default): after the
+adaptive pass, every grid point whose result is not certain is sampled again
+with the tilt at the slower palm speed (its own trials). The table's result
+at the slower speed is that cell where one was sampled, else the one at the
+calibration speed (a tilt that is certain at the calibration speed is taken
+to be certain slower too, as for any plan step the speed limits slow below
+it); the plan search may then use each opening at either speed
+(docs/calibration.md "A slower speed").
+
 The trial parameters of a cell depend only on the seed, the state, the tilt
 direction and the cell's opening (a Latin hypercube over the uncertainty),
 so a table does not depend on the order of the work or on the number of
@@ -34,7 +43,7 @@ import math
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Callable, Iterable, NamedTuple
 
 import numpy as np
@@ -50,6 +59,7 @@ FORMAT = 2               # of the cache files; bump when the table's meaning cha
 #                          (2: trials end with the release, classified after it)
 FAILURES = ("fell_off", "jammed", "moving", "no_fit")  # no_fit: the part cannot sit there
 SAMPLE_RATE_HZ = 100.0   # the commanded trajectory handed to the simulator
+MIN_SLOW_OMEGA = 0.05    # rad/s: the slowest a plan step may go (plancc.planner.PlanOptions.min_speed)
 
 
 @dataclass(frozen=True)
@@ -64,7 +74,9 @@ class Uncertainty:
     coarse_deg / fine_deg: the first grid and the finest spacing; omega: the
     palm speed of the calibration tilts (rad/s); squeeze_deg: how much wider
     the cone is before the squeeze that brings it to phi, and after the
-    release that follows the tilt; dwell: after the tilt and after the release (s).
+    release that follows the tilt; dwell: after the tilt and after the release (s);
+    slow_omega: a second, slower palm speed sampled where the first one is
+    not certain (0: none).
     """
 
     mu: tuple[float, float] = (0.02, 0.2)
@@ -79,6 +91,7 @@ class Uncertainty:
     squeeze_deg: float = 20.0
     dwell: float = 0.5
     seed: int = 0
+    slow_omega: float = 0.0
 
     def problem(self) -> str | None:
         """Why this uncertainty cannot be used, or None."""
@@ -97,29 +110,36 @@ class Uncertainty:
             return f"need 0 < fine step <= coarse step, not {self.fine_deg} and {self.coarse_deg}"
         if not (self.omega > 0 and self.accel > 0):
             return "calibration speed and acceleration must be > 0"
+        if not (self.slow_omega == 0 or MIN_SLOW_OMEGA <= self.slow_omega < self.omega):
+            return (f"the slower calibration speed must be 0 (none) or lie in [{MIN_SLOW_OMEGA:g}, "
+                    f"{self.omega:g}) rad/s, not {self.slow_omega:g}")
         return None
 
     def as_json(self) -> dict:
         d = asdict(self)
         d["mu"], d["restitution"] = list(self.mu), list(self.restitution)
         d["start_pos"] = list(self.start_pos)
+        if not self.slow_omega:
+            del d["slow_omega"]   # so a table without it keeps its cache key
         return d
 
 
 # ------------------------------------------------------------------ trials
 
-def cell_seed(seed: int, state: State, direction: str, phi_index: int) -> np.random.SeedSequence:
+def cell_seed(seed: int, state: State, direction: str, phi_index: int,
+              slow: bool = False) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(seed), 7919, state.edge, 0 if state.palm == LEFT else 1,
-                                   0 if direction == CW else 1, int(phi_index)])
+                                   0 if direction == CW else 1, int(phi_index)] + ([1] if slow else []))
 
 
-def trial_physics(unc: Uncertainty, state: State, direction: str, phi_index: int):
+def trial_physics(unc: Uncertainty, state: State, direction: str, phi_index: int, slow: bool = False):
     """The trials of one cell: a Latin hypercube over (mu, e, servo errors,
-    start position), each dimension cut into `trials` strata."""
+    start position), each dimension cut into `trials` strata. A cell at the
+    slower speed has trials of its own."""
     from plancc.sim import Physics
 
     k = unc.trials
-    rng = np.random.default_rng(cell_seed(unc.seed, state, direction, phi_index))
+    rng = np.random.default_rng(cell_seed(unc.seed, state, direction, phi_index, slow))
     u = (np.stack([rng.permutation(k) for _ in range(5)], axis=1) + rng.random((k, 5))) / k
     mu = unc.mu[0] + u[:, 0] * (unc.mu[1] - unc.mu[0])
     e = unc.restitution[0] + u[:, 1] * (unc.restitution[1] - unc.restitution[0])
@@ -137,14 +157,16 @@ def release_phi(phi: float, squeeze_deg: float) -> float:
     return max(min(phi + math.radians(squeeze_deg), math.pi - 1e-3), phi)
 
 
-def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig) -> Plan:
+def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig, slow: bool = False) -> Plan:
     """The commanded motion of one calibration trial, what a calibrated plan
     does around each tilt (plancc.planner): the start palm level at a cone
     squeeze_deg wider, the squeeze to phi holding that palm, the tilt, and the
     release: the cone opens squeeze_deg again, holding the palm the part
     landed on level, which lets a part that ended wedged against the upper
-    palm fall onto the lower one. The trial is classified after the release."""
+    palm fall onto the lower one. The trial is classified after the release.
+    `slow`: the tilt runs at unc.slow_omega."""
     on_left = state.palm == LEFT
+    tilt_omega = unc.slow_omega if slow else unc.omega
     phi0 = release_phi(phi, unc.squeeze_deg)
 
     def level(p, left):
@@ -155,7 +177,7 @@ def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig) -> Plan:
         steps.append(PlanStep("SQUEEZE_HOLD_LEFT" if on_left else "SQUEEZE_HOLD_RIGHT", phi,
                               level(phi, on_left), unc.omega, 0.1))
     steps.append(PlanStep("TILT_CW" if on_left else "TILT_CCW", phi, level(phi, not on_left),
-                          unc.omega, unc.dwell))
+                          tilt_omega, unc.dwell))
     if phi0 - phi > 1e-6:
         steps.append(PlanStep("SQUEEZE_HOLD_RIGHT" if on_left else "SQUEEZE_HOLD_LEFT", phi0,
                               level(phi0, not on_left), unc.omega, unc.dwell))
@@ -193,19 +215,19 @@ def _init_worker(geom, rig, unc, simulate):
 
 
 def _run_cell(task) -> tuple:
-    state, direction, j, phi = task
+    state, direction, j, phi, slow = task
     from plancc.trajectory import sample
 
     geom, rig, unc, simulate = _W["geom"], _W["rig"], _W["unc"], _W["simulate"]
-    rows = sample(trial_plan(phi, state, unc, rig), SAMPLE_RATE_HZ)
+    rows = sample(trial_plan(phi, state, unc, rig, slow), SAMPLE_RATE_HZ)
     counts: dict[str, int] = {}
-    for phys in trial_physics(unc, state, direction, j):
+    for phys in trial_physics(unc, state, direction, j, slow):
         try:
             k = outcome_key(simulate(geom, rig, rows, state, phys))
         except ValueError:  # the start pose does not fit on the palm (plancc.sim.placement)
             k = "no_fit"
         counts[k] = counts.get(k, 0) + 1
-    return state, direction, j, counts
+    return state, direction, j, slow, counts
 
 
 # ------------------------------------------------------------------ the table
@@ -244,6 +266,7 @@ class CalibrationTable:
     uncertainty: Uncertainty
     cells: dict = field(default_factory=dict)   # (State, direction) -> {j: Cell}
     simulations: int = 0
+    slow: dict = field(default_factory=dict)    # the same at uncertainty.slow_omega (no interpolation)
 
     def phi(self, j: int) -> float:
         return self.phi_lo + j * self.step
@@ -277,13 +300,39 @@ class CalibrationTable:
             out[js[-1]] = got[js[-1]]
         return out
 
+    def slow_cells_along(self, state: State, direction: str) -> list:
+        """What each grid point does at the slower speed: its slow cell where
+        one was sampled, else `cells_along` (docs/calibration.md)."""
+        out = self.cells_along(state, direction)
+        for j, c in self.slow.get((state, direction), {}).items():
+            out[j] = c
+        return out
+
+    def slow_summary(self) -> dict:
+        """The slower speed's effect: grid points sampled at it (`points`), of
+        which the calibration speed left `uncertain` and `unusable` ones, and
+        how many of each the slower speed made certain."""
+        out = {"points": 0, "uncertain": 0, "unusable": 0, "uncertain_to_certain": 0,
+               "unusable_to_certain": 0}
+        for (s, d), got in self.slow.items():
+            base = self.cells_along(s, d)
+            for j, c in got.items():
+                kind = "unusable" if base[j].action() is None else "uncertain"
+                out["points"] += 1
+                out[kind] += 1
+                out[f"{kind}_to_certain"] += c.certain()
+        return out
+
     def index(self, phi: float) -> int:
         """The grid point nearest phi (within the grid)."""
         return min(max(int(round((phi - self.phi_lo) / self.step)), 0), self.count - 1)
 
-    def outcome_frequencies(self, state: State, direction: str, phi: float) -> dict:
-        """Outcome -> share of trials at the grid point nearest phi."""
-        c = self.cell_at(state, direction, self.index(phi))
+    def outcome_frequencies(self, state: State, direction: str, phi: float, slow: bool = False) -> dict:
+        """Outcome -> share of trials at the grid point nearest phi (`slow`:
+        what the table says of the slower speed there)."""
+        j = self.index(phi)
+        c = self.slow.get((state, direction), {}).get(j) if slow else None
+        c = c or self.cell_at(state, direction, j)
         if c is None:
             return {}
         return {k: v / c.total for k, v in sorted(c.counts.items())}
@@ -319,7 +368,9 @@ class CalibrationTable:
             "format": FORMAT, "phi_lo": self.phi_lo, "step": self.step, "count": self.count,
             "uncertainty": self.uncertainty.as_json(), "simulations": self.simulations,
             "cells": [{"edge": s.edge, "palm": s.palm, "direction": d,
-                       "samples": {str(j): c.counts for j, c in sorted(cs.items())}}
+                       "samples": {str(j): c.counts for j, c in sorted(cs.items())},
+                       **({"slow": {str(j): c.counts for j, c in sorted(self.slow[(s, d)].items())}}
+                          if self.slow.get((s, d)) else {})}
                       for (s, d), cs in sorted(self.cells.items())],
         }
 
@@ -339,6 +390,10 @@ class CalibrationTable:
             t.cells[(s, row["direction"])] = {
                 int(j): Cell(t.phi(int(j)), {str(k): int(v) for k, v in counts.items()})
                 for j, counts in row["samples"].items()}
+            if row.get("slow"):
+                t.slow[(s, row["direction"])] = {
+                    int(j): Cell(t.phi(int(j)), {str(k): int(v) for k, v in counts.items()})
+                    for j, counts in row["slow"].items()}
         return t
 
 
@@ -367,6 +422,12 @@ def _to_refine(cells: dict) -> list[int]:
     return out
 
 
+def _slow_tasks(table: CalibrationTable) -> list:
+    """The slower speed's work: every grid point the first speed left uncertain or unusable."""
+    return [(s, d, j, table.phi(j), True) for (s, d) in sorted(table.cells)
+            for j, c in enumerate(table.cells_along(s, d)) if c is not None and not c.certain()]
+
+
 Progress = Callable[[int, int], None]
 
 
@@ -385,8 +446,12 @@ def stderr_progress(label: str = "calibrating") -> Progress:
 
 def build_table(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, *,
                 simulate: Callable | None = None, jobs: int | None = None,
-                progress: Progress | None = None) -> CalibrationTable:
-    """Calibrate every rest state's tilt (adaptive sampling, see the module text)."""
+                progress: Progress | None = None, base: CalibrationTable | None = None) -> CalibrationTable:
+    """Calibrate every rest state's tilt (adaptive sampling, see the module text).
+
+    `base`: a table of the same inputs without the slower speed; its cells
+    are taken as they are (they are what this build would sample) and only
+    the slower speed is sampled."""
     if simulate is None:
         from plancc.sim import simulate
     why = unc.problem()
@@ -394,31 +459,45 @@ def build_table(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, *,
         raise ValueError(why)
     lo, step, count = grid(rig, unc)
     table = CalibrationTable(lo, step, count, unc)
+    rests = sorted(rests)
+    if base is not None:
+        if (replace(base.uncertainty, slow_omega=unc.slow_omega) != unc or base.slow
+                or (base.phi_lo, base.step, base.count) != (lo, step, count)
+                or sorted(base.cells) != [(s, tilt_direction_from(s.palm)) for s in rests]):
+            raise ValueError("the base table was built for other inputs")
+        table.cells = {k: dict(v) for k, v in base.cells.items()}
+        table.simulations = base.simulations
     ratio = max(1, int(round(unc.coarse_deg / unc.fine_deg)))
     first = sorted(set(range(0, count, ratio)) | {count - 1})
     todo = []
-    for s in sorted(rests):
+    for s in rests if base is None else []:
         d = tilt_direction_from(s.palm)
         table.cells[(s, d)] = {}
-        todo += [(s, d, j, table.phi(j)) for j in first]
+        todo += [(s, d, j, table.phi(j), False) for j in first]
     jobs = max(1, jobs or os.cpu_count() or 1)
     pool = ProcessPoolExecutor(jobs, initializer=_init_worker,
                                initargs=(geom, rig, unc, simulate)) if jobs > 1 else None
     if pool is None:
         _init_worker(geom, rig, unc, simulate)
     done = 0
+    slow_done = not unc.slow_omega
+    if not todo and not slow_done:
+        todo, slow_done = _slow_tasks(table), True
     try:
         while todo:
             total = done + len(todo)
             results = pool.map(_run_cell, todo, chunksize=1) if pool else map(_run_cell, todo)
-            for s, d, j, counts in results:
-                table.cells[(s, d)][j] = Cell(table.phi(j), counts)
+            for s, d, j, slow, counts in results:
+                (table.slow.setdefault((s, d), {}) if slow else table.cells[(s, d)])[j] = \
+                    Cell(table.phi(j), counts)
                 done += 1
                 table.simulations += sum(counts.values())
                 if progress:
                     progress(done, total)
-            todo = [(s, d, j, table.phi(j)) for (s, d), cells in sorted(table.cells.items())
+            todo = [(s, d, j, table.phi(j), False) for (s, d), cells in sorted(table.cells.items())
                     for j in _to_refine(cells)]
+            if not todo and not slow_done:
+                todo, slow_done = _slow_tasks(table), True
     finally:
         if pool is not None:
             pool.shutdown()
@@ -460,7 +539,8 @@ def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = 
                  progress: Progress | None = None, use_cache: bool = True,
                  simulate: Callable | None = None) -> tuple[CalibrationTable, bool]:
     """(table, from_cache): the cached table for these inputs, else build and
-    store it (`cache_path` names the file).
+    store it (`cache_path` names the file). A table with a slower speed
+    starts from the cached one without it, when there is one.
 
     A cache file that cannot be read is rebuilt (and overwritten), never trusted.
     """
@@ -472,7 +552,16 @@ def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = 
                 return CalibrationTable.from_json(json.load(f)), True
         except (OSError, ValueError, KeyError, TypeError) as exc:
             sys.stderr.write(f"plancc: {path}: unreadable calibration cache ({exc}); rebuilding\n")
-    table = build_table(geom, rig, rests, unc, simulate=simulate, jobs=jobs, progress=progress)
+    base = None
+    if use_cache and unc.slow_omega:
+        # the same calibration without the slower speed, if cached, is the first pass of this one
+        base_path = cache_path(geom, rig, rests, replace(unc, slow_omega=0.0))
+        try:
+            with open(base_path, encoding="utf-8") as f:
+                base = CalibrationTable.from_json(json.load(f))
+        except (OSError, ValueError, KeyError, TypeError):
+            base = None
+    table = build_table(geom, rig, rests, unc, simulate=simulate, jobs=jobs, progress=progress, base=base)
     if use_cache:
         try:
             os.makedirs(os.path.dirname(path), exist_ok=True)
@@ -500,19 +589,30 @@ class CalibratedTransition(NamedTuple):
 
 class CalibratedAnalysis:
     """The expected outcomes of a calibration table in the shape plancc.explain
-    propagates (`.transitions`): what `plancc verify --calibration` compares a
+    propagates (`.transitions`, and `transitions_at(omega)` for a tilt at a
+    given palm speed): what `plancc verify --calibration` compares a
     calibrated plan's trials with."""
 
     def __init__(self, table: "CalibrationTable", rests: Iterable[State]):
-        self.transitions = []
+        self.slow_omega = table.uncertainty.slow_omega if table.slow else 0.0
+        self.transitions, self.slow_transitions = [], []
         for m in calibrated_motions(table, rests):
+            runs = self.transitions if m.omega is None else self.slow_transitions
             for s, outs in m.action.items():
-                t = self.transitions[-1] if self.transitions else None
+                t = runs[-1] if runs else None
                 if t is not None and t.start == s and t.direction == m.direction \
                         and t.to == outs and abs(t.phi_hi - m.phi_lo) < 1e-12:
-                    self.transitions[-1] = t._replace(phi_hi=m.phi_hi)
+                    runs[-1] = t._replace(phi_hi=m.phi_hi)
                 else:
-                    self.transitions.append(CalibratedTransition(s, m.direction, m.phi_lo, m.phi_hi, outs))
+                    runs.append(CalibratedTransition(s, m.direction, m.phi_lo, m.phi_hi, outs))
+
+    def transitions_at(self, omega: float) -> list:
+        """The runs that hold for a tilt at palm speed omega: the slower
+        speed's at or below it (to the plan file's 1e-3 rad/s), else the
+        calibration speed's."""
+        if self.slow_omega and omega <= self.slow_omega + 0.5e-3 + 1e-9:
+            return self.slow_transitions
+        return self.transitions
 
 
 def load_table(path) -> "CalibrationTable":
@@ -533,24 +633,30 @@ def calibrated_motions(table: CalibrationTable, rests: Iterable[State]) -> list[
     """Motions for plancc.homing.SetSearch: per direction, the grid point j
     stands for openings (phi_j - step/2, phi_j + step/2); consecutive points
     with the same action on every state are one motion. A state missing from a
-    motion's action cannot make it (a failure was seen there)."""
+    motion's action cannot make it (a failure was seen there). With a slower
+    speed in the table, its motions follow (Motion.omega = that speed), from
+    `CalibrationTable.slow_cells_along`."""
     rests = sorted(rests)
     motions = []
-    for d in (CW, CCW):
-        states = [s for s in rests if tilt_direction_from(s.palm) == d and (s, d) in table.cells]
-        if not states:
-            continue
-        along = {s: [None if c is None else c.action() for c in table.cells_along(s, d)] for s in states}
-        prev = None
-        start_j = 0
-        for j in range(table.count + 1):
-            act = None
-            if j < table.count:
-                act = {s: along[s][j] for s in states if along[s][j] is not None}
-            if j == table.count or act != prev:
-                if prev:
-                    lo = max(table.phi(start_j) - table.step / 2, table.phi_lo)
-                    hi = min(table.phi(j - 1) + table.step / 2, math.pi)
-                    motions.append(Motion(d, lo, hi, prev))
-                prev, start_j = act, j
+    speeds = [(None, table.cells_along)]
+    if table.slow:
+        speeds.append((table.uncertainty.slow_omega, table.slow_cells_along))
+    for omega, along_of in speeds:
+        for d in (CW, CCW):
+            states = [s for s in rests if tilt_direction_from(s.palm) == d and (s, d) in table.cells]
+            if not states:
+                continue
+            along = {s: [None if c is None else c.action() for c in along_of(s, d)] for s in states}
+            prev = None
+            start_j = 0
+            for j in range(table.count + 1):
+                act = None
+                if j < table.count:
+                    act = {s: along[s][j] for s in states if along[s][j] is not None}
+                if j == table.count or act != prev:
+                    if prev:
+                        lo = max(table.phi(start_j) - table.step / 2, table.phi_lo)
+                        hi = min(table.phi(j - 1) + table.step / 2, math.pi)
+                        motions.append(Motion(d, lo, hi, prev, omega))
+                    prev, start_j = act, j
     return motions

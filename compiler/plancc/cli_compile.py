@@ -48,6 +48,10 @@ def add_calibration_options(c) -> None:
                    help="finest spacing of the sampled openings (default: 1)")
     g.add_argument("--calib-coarse", type=nonnegative_number, default=None, metavar="DEG",
                    help="first grid of openings, refined near changes (default: 4)")
+    g.add_argument("--calib-slow", type=nonnegative_number, default=0.0, metavar="RAD_S",
+                   help="also calibrate the tilt at this slower palm speed where the calibration speed "
+                        "(0.5 rad/s) is not certain, and let the plan use it there (default: 0, off; "
+                        "about doubles the calibration time, docs/calibration.md)")
     g.add_argument("--calib-seed", type=int, default=0, metavar="S", help="seed of the calibration trials")
     g.add_argument("--jobs", type=_int_type(1, 1024, "--jobs"), default=None, metavar="J",
                    help="processes for the calibration (default: one per core)")
@@ -72,7 +76,7 @@ def uncertainty_of(args, mu_max: float):
 
     u = Uncertainty(mu=args.mu_range or (default_mu_floor(args.calib_error, mu_max), mu_max),
                     restitution=args.restitution_range, calib_error_deg=args.calib_error,
-                    seed=args.calib_seed)
+                    seed=args.calib_seed, slow_omega=args.calib_slow)
     if args.calib_trials is not None:
         u = replace(u, trials=args.calib_trials)
     if args.calib_step is not None:
@@ -209,8 +213,8 @@ def result_json(part, planner, res) -> dict:
 
 def calibrated_outcomes(planner, step, names) -> dict:
     """With the calibrated model: per moving state, the outcome shares seen in
-    the calibration at the step's opening (outcome: 'EDGE:PALM' by name or a
-    failure kind)."""
+    the calibration at the step's opening and speed (outcome: 'EDGE:PALM' by
+    name or a failure kind)."""
     table = planner.calibration
     if table is None:
         return {}
@@ -222,7 +226,7 @@ def calibrated_outcomes(planner, step, names) -> dict:
     for s in sorted(step.before):
         if s.palm != start_palm(w.direction):
             continue
-        freqs = table.outcome_frequencies(s, w.direction, w.phi)
+        freqs = table.outcome_frequencies(s, w.direction, w.phi, slow=w.omega is not None)
         out[s.label(names)] = {outcome_label(k, names): round(v, 4) for k, v in freqs.items()}
     return {"calibrated_outcomes": out}
 

@@ -39,7 +39,10 @@ def start_set(plan: Plan, geom) -> list[State]:
 def propagate(plan: Plan, analysis, starts) -> list[dict]:
     """Per step: the states the part may be in after it, starting from any of
     `starts`, and for a tilt the margin (deg) from its phi to the nearest end
-    of the band each moving state is in (the smallest over the states)."""
+    of the band each moving state is in (the smallest over the states). An
+    analysis whose outcomes depend on the palm speed (a calibration with a
+    slower speed) gives them by `transitions_at(omega)`."""
+    at_speed = getattr(analysis, "transitions_at", None)
     cur = set(starts)
     out = []
     for step in plan.steps:
@@ -51,7 +54,8 @@ def propagate(plan: Plan, analysis, starts) -> list[dict]:
                 if s.palm != palm:
                     nxt.add(s)
                     continue
-                ts = [t for t in analysis.transitions if t.start == s and t.direction == direction
+                pool = analysis.transitions if at_speed is None else at_speed(step.omega)
+                ts = [t for t in pool if t.start == s and t.direction == direction
                       and t.phi_lo <= step.phi <= t.phi_hi]
                 if not ts:
                     nxt.add(UNMODELLED)

@@ -34,13 +34,16 @@ from plancc.transitions import Motion
 @dataclass(frozen=True)
 class Window:
     """A tilt chosen for one step: direction, the run of openings that act the
-    same on the step's set (phi_lo, phi_hi), the chosen phi and its margin."""
+    same on the step's set (phi_lo, phi_hi), the chosen phi and its margin;
+    omega: the palm speed the motions it came from hold at (Motion.omega;
+    None: any)."""
 
     direction: str
     phi_lo: float
     phi_hi: float
     phi: float
     margin_deg: float
+    omega: float | None = None
 
 
 @dataclass(frozen=True)
@@ -81,10 +84,15 @@ class SetSearch:
         self.index = {s: i for i, s in enumerate(self.states)}
         self.choose = choose
         self.rig_phi_lo = rig_phi_lo
-        # per direction: motions sorted by phi, each as (lo, hi, {bit: outcome mask})
-        self.by_dir: dict[str, list[tuple[float, float, dict[int, int]]]] = {}
-        for d in ("cw", "ccw"):
-            ms = sorted((m for m in motions if m.direction == d), key=lambda m: m.phi_lo)
+        # per (direction, speed): motions sorted by phi, each as (lo, hi, {bit: outcome mask});
+        # a speed (Motion.omega) other than None is a slower one (plancc.calibration)
+        self.by_dir: dict[tuple, list[tuple[float, float, dict[int, int]]]] = {}
+        speeds = [None] + sorted({m.omega for m in motions if m.omega is not None}, reverse=True)
+        for d, omega in itertools.product(("cw", "ccw"), speeds):
+            ms = sorted((m for m in motions if m.direction == d and m.omega == omega),
+                        key=lambda m: m.phi_lo)
+            if not ms:
+                continue
             rows = []
             for m in ms:
                 act = {}
@@ -93,7 +101,7 @@ class SetSearch:
                         act[self.index[s]] = self.mask(o for o in outs if o in self.index) \
                             if all(o in self.index for o in outs) else -1
                 rows.append((m.phi_lo, m.phi_hi, act))
-            self.by_dir[d] = rows
+            self.by_dir[(d, omega)] = rows
         self.palm_mask = {p: self.mask(s for s in self.states if s.palm == p) for p in (LEFT, RIGHT)}
 
     def mask(self, states) -> int:
@@ -113,10 +121,11 @@ class SetSearch:
                 p |= 1 << bit
         return p
 
-    def _runs(self, target: int, direction: str):
-        """(pred mask, Window) for every run of consecutive intervals whose
-        common predecessor set is non-empty."""
-        rows = self.by_dir[direction]
+    def _runs(self, target: int, key: tuple):
+        """(pred mask, Window) for every run of consecutive intervals (of one
+        direction and speed) whose common predecessor set is non-empty."""
+        direction, omega = key
+        rows = self.by_dir[key]
         preds = [self._pred(act, target) for _, _, act in rows]
         for j in range(len(rows)):
             cur = preds[j]
@@ -134,14 +143,15 @@ class SetSearch:
                 # never exactly on an inner interval end (a breakpoint of some state)
                 if any(abs(phi - rows[i][1]) < 1e-9 for i in range(j, k)):
                     phi += 1e-6
-                yield cur, Window(direction, lo, hi, phi, margin)
+                yield cur, Window(direction, lo, hi, phi, margin, omega)
 
     def search(self, start: frozenset, goal: frozenset, max_motions: int | None = None) -> list[Step] | None:
         """The most robust plan taking every state of `start` into `goal`.
 
         Two passes. First the best smallest margin M over all plans (a
         bottleneck search). Then, among the plans whose every window has a
-        margin of at least M, the shortest one (the shorter cycle); with
+        margin of at least M, the shortest one (the shorter cycle), and of
+        those the one with the fewest windows at a slower speed; with
         `narrow_deg` (the calibrated model: NARROW_DEG) first the one with
         the fewest narrow windows, counted lexicographically: fewest windows
         at the bottleneck (under M + 0.25 deg), then fewest under each of
@@ -174,16 +184,16 @@ class SetSearch:
         bins = ([m_star + 0.25] + [t for t in self.narrow_deg if t > m_star + 0.25]) if self.narrow_deg else []
 
         def narrow_counts(label, w):
-            # (narrow counts..., motions, -smallest margin: the wider among equals)
+            # (narrow counts..., motions, slower ones, -smallest margin: the wider among equals)
             return (tuple(n + (w.margin_deg < t) for n, t in zip(label, bins))
-                    + (label[-2] + 1, max(label[-1], -w.margin_deg)))
+                    + (label[-3] + 1, label[-2] + (w.omega is not None), max(label[-1], -w.margin_deg)))
 
-        found = self._best(start_m, goal_m, (0,) * (len(bins) + 1) + (-math.inf,), narrow_counts,
+        found = self._best(start_m, goal_m, (0,) * (len(bins) + 2) + (-math.inf,), narrow_counts,
                            m_star - 1e-9)
         steps = self._plan(found[1], start_m)
         if bins and max_motions is not None and len(steps) > max_motions:
             bins = []
-            found = self._best(start_m, goal_m, (0, -math.inf), narrow_counts, m_star - 1e-9)
+            found = self._best(start_m, goal_m, (0, 0, -math.inf), narrow_counts, m_star - 1e-9)
             steps = self._plan(found[1], start_m)
         return steps
 
@@ -204,9 +214,10 @@ class SetSearch:
             if any(node & ~q == 0 for q in popped):
                 continue  # a superset was reached with a label at least as good
             popped.append(node)
-            for d in ("cw", "ccw"):
+            for key in self.by_dir:
+                d = key[0]
                 first_ok = start_m & ~(self.palm_mask[start_palm(d)] | (node & ~self.palm_mask[start_palm(d)]))
-                for pred, w in self._runs(node, d):
+                for pred, w in self._runs(node, key):
                     if w.margin_deg < floor:
                         continue
                     entry_back = (w, pred, node, back)
@@ -232,7 +243,7 @@ class SetSearch:
 
     def _apply(self, cur: int, w: Window) -> int:
         """The set after tilting at w.phi: start-palm states move, the others stay."""
-        rows = self.by_dir[w.direction]
+        rows = self.by_dir[(w.direction, w.omega)]
         sp = self.palm_mask[start_palm(w.direction)]
         out = cur & ~sp
         act = next(a for lo, hi, a in rows if lo < w.phi < hi)

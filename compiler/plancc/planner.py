@@ -327,6 +327,8 @@ class Planner:
             # the calibration saw what this tilt does at its own speed: not faster,
             # and an impact bound of 0 ("unsafe") is overruled by what it saw
             top = min(top, self.calibration.uncertainty.omega)
+            if w.omega is not None:   # a window of the slower calibrated speed
+                top = min(top, w.omega)
             if omega_i <= 0.0:
                 omega_i = top
         omega = max(self.opts.min_speed, min(top, omega_i, omega_c))

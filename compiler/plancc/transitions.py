@@ -249,12 +249,15 @@ class Motion:
 
     `action` maps every rest state on the starting palm to the set of states
     it may end in; a state missing from it cannot make this motion (a
-    forbidden sliding transfer, or the rig cuts its band)."""
+    forbidden sliding transfer, or the rig cuts its band). `omega`: the palm
+    speed the action holds at and below (None: any the speed limits allow;
+    a calibrated slower speed, plancc.calibration)."""
 
     direction: str
     phi_lo: float
     phi_hi: float
     action: dict
+    omega: float | None = None
 
     @property
     def phi_mid(self) -> float:

@@ -458,3 +458,144 @@ def test_outcome_label_names_edges_and_failures():
     names = HOUSE.geometry.edge_names
     assert cal.outcome_label("0:left", names) == State(0, LEFT).label(names)
     assert cal.outcome_label("jammed", names) == "jammed"
+
+
+# --- the slower speed (Uncertainty.slow_omega) --------------------------------
+
+def tilt_speed(rows) -> float:
+    """The peak palm speed (|d beta / dt|) while the cone is at the tilt's opening."""
+    phi = rows[:, 1].min()
+    at = np.abs(rows[:, 1] - phi) < 1e-9
+    v = np.abs(np.diff(rows[:, 2])) / np.diff(rows[:, 0])
+    return float(v[at[1:] & at[:-1]].max())
+
+
+def speed_simulate(geom, rig, rows, start, physics, **kw):
+    """geometric_simulate, except that a tilt faster than 0.3 rad/s may
+    overshoot (at high friction) one state further: uncertain at the
+    calibration speed, certain at the slower one."""
+    got = geometric_simulate(geom, rig, rows, start, physics, **kw)
+    if got.kind == "rest" and tilt_speed(rows) > 0.3 and physics.mu > 0.15:
+        return FakeOutcome("rest", State((got.state.edge + 1) % geom.n, got.state.palm))
+    return got
+
+
+def test_the_slower_speed_is_sampled_where_the_first_is_not_certain():
+    pytest.importorskip("plancc.sim")
+    unc = small_unc(slow_omega=0.2)
+    t = cal.build_table(HOUSE.geometry, RIG, REST, unc, simulate=speed_simulate, jobs=1)
+    assert t.slow
+    for (s, d) in t.cells:
+        base = t.cells_along(s, d)
+        slow = t.slow.get((s, d), {})
+        # exactly the grid points the calibration speed left uncertain or unusable
+        assert set(slow) == {j for j, c in enumerate(base) if c is not None and not c.certain()}
+        along = t.slow_cells_along(s, d)
+        assert all(along[j] is (slow[j] if j in slow else base[j]) for j in range(t.count))
+    sm = t.slow_summary()
+    assert sm["points"] == sum(len(v) for v in t.slow.values()) == sm["uncertain"] + sm["unusable"]
+    # the overshoot is gone at the slower speed: most uncertain points become certain
+    assert sm["uncertain_to_certain"] > sm["uncertain"] / 2
+    # its trials are its own (another seed sequence), and it survives JSON and jobs
+    # (the calibration speed's seeds are what they were before the slower speed existed)
+    assert cal.cell_seed(0, REST[0], CW, 5).entropy == [0, 7919, 0, 0, 0, 5]
+    assert cal.cell_seed(0, REST[0], CW, 5, True).entropy != cal.cell_seed(0, REST[0], CW, 5).entropy
+    assert cal.trial_physics(unc, REST[0], CW, 5, True) != cal.trial_physics(unc, REST[0], CW, 5)
+    back = cal.CalibrationTable.from_json(json.loads(json.dumps(t.as_json())))
+    assert back.as_json() == t.as_json() and back.slow_summary() == sm
+    t2 = cal.build_table(HOUSE.geometry, RIG, REST, unc, simulate=speed_simulate, jobs=2)
+    assert t2.as_json() == t.as_json()
+    # without a slower speed nothing changes: no slow cells, the same cache key as before it existed
+    t0 = cal.build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=speed_simulate, jobs=1)
+    assert not t0.slow and "slow" not in json.dumps(t0.as_json())
+    assert "slow_omega" not in cal.Uncertainty().as_json()
+    assert cal.cache_key(HOUSE.geometry, RIG, REST, small_unc()) != cal.cache_key(HOUSE.geometry, RIG, REST, unc)
+    assert "slower calibration speed" in cal.Uncertainty(slow_omega=0.6).problem()
+    assert "slower calibration speed" in cal.Uncertainty(slow_omega=0.01).problem()
+
+
+def test_the_slow_trial_tilts_at_the_slower_speed():
+    from plancc.trajectory import sample
+
+    unc = cal.Uncertainty(slow_omega=0.2)
+    phi = math.radians(90.0)
+    fast = cal.trial_plan(phi, State(0, LEFT), unc, RIG)
+    slow = cal.trial_plan(phi, State(0, LEFT), unc, RIG, slow=True)
+    assert [st.omega for st in fast.steps] == [0.5, 0.5, 0.5]
+    assert [st.omega for st in slow.steps] == [0.5, 0.2, 0.5]
+    assert tilt_speed(sample(slow, cal.SAMPLE_RATE_HZ)) == pytest.approx(0.2, abs=0.01)
+    assert tilt_speed(sample(fast, cal.SAMPLE_RATE_HZ)) == pytest.approx(0.5, abs=0.01)
+
+
+def replay_at_speed(table, plan_steps, starts):
+    """`replay`, each tilt through the table at the speed its window holds at."""
+    cur = set(starts)
+    for info in plan_steps:
+        w = info.window
+        j = int(round((w.phi - table.phi_lo) / table.step))
+        nxt = set()
+        for s in cur:
+            if tilt_direction_from(s.palm) != w.direction:
+                nxt.add(s)
+                continue
+            c = (table.slow_cells_along if w.omega is not None else table.cells_along)(s, w.direction)[j]
+            assert c is not None and c.action() is not None, (s, w)
+            nxt |= c.action()
+        cur = nxt
+    return cur
+
+
+def test_plans_use_the_slower_speed_where_it_helps():
+    """On a stand-in rig where fast tilts overshoot at high friction, the
+    slower calibrated speed reaches more goals; its steps run no faster than
+    it, replay through its cells, and verify's expectations follow it."""
+    pytest.importorskip("plancc.sim")
+    from plancc.explain import propagate
+
+    geom = HOUSE.geometry
+    rests = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="robust")).rests
+    unc = small_unc(trials=4, slow_omega=0.2)
+    with_slow = cal.build_table(geom, RIG, rests, unc, simulate=speed_simulate, jobs=2)
+    without = cal.build_table(geom, RIG, rests, replace(unc, slow_omega=0.0), simulate=speed_simulate, jobs=2)
+    reached = {}
+    for name, table in (("slow", with_slow), ("fast", without)):
+        p = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="calibrated"), calibration=table)
+        ana = cal.CalibratedAnalysis(table, p.rests)
+        reached[name] = 0
+        for goal in p.rests:
+            res = p.plan(goal)
+            if not res.reachable:
+                continue
+            reached[name] += 1
+            assert replay_at_speed(table, res.steps, p.rests) == {goal}
+            tilts = [st for st in res.plan.steps if st.kind.startswith("TILT")]
+            for info, st in zip(res.steps, tilts):
+                if info.window.omega is not None:
+                    assert name == "slow" and info.omega <= 0.2 + 1e-12 and st.omega <= 0.2 + 1e-12
+                else:
+                    assert info.omega <= unc.omega + 1e-12
+            assert propagate(res.plan, ana, p.rests)[-1]["states"] == [goal]
+    assert reached["slow"] > reached["fast"]
+
+
+def test_the_slower_speed_reuses_the_cached_first_pass(tmp_path, monkeypatch):
+    pytest.importorskip("plancc.sim")
+    monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path))
+    calls = []
+
+    def counting(geom, rig, rows, *a, **k):
+        calls.append(tilt_speed(rows) < 0.3)
+        return speed_simulate(geom, rig, rows, *a, **k)
+
+    unc = small_unc(coarse_deg=30.0)
+    cal.cached_table(HOUSE.geometry, RIG, REST, unc, jobs=1, simulate=counting)
+    first = len(calls)
+    slow, hit = cal.cached_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2), jobs=1,
+                                 simulate=counting)
+    assert not hit and calls[first:] and all(calls[first:])   # only slower tilts were simulated
+    fresh = cal.build_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2), simulate=speed_simulate,
+                            jobs=1)
+    assert slow.as_json() == fresh.as_json()
+    with pytest.raises(ValueError, match="other inputs"):
+        cal.build_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2, seed=4),
+                        simulate=speed_simulate, jobs=1, base=fresh)

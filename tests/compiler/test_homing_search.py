@@ -26,7 +26,9 @@ def instances(draw):
     left = [State(i, LEFT) for i in range(n_left)]
     right = [State(n_left + i, RIGHT) for i in range(n_right)]
     motions = []
-    for d, src, dst in ((CW, left, right), (CCW, right, left)):
+    # some instances also have motions at a slower speed (a calibration's, Motion.omega)
+    speeds = [None, 0.25] if draw(st.booleans()) else [None]
+    for omega, (d, src, dst) in ((o, x) for o in speeds for x in ((CW, left, right), (CCW, right, left))):
         cuts = sorted(draw(st.lists(st.integers(1, 59), min_size=1, max_size=8, unique=True)))
         ends = [0] + cuts + [60]
         for a, b in zip(ends, ends[1:]):
@@ -41,7 +43,7 @@ def instances(draw):
                 else:
                     action[s] = frozenset([draw(st.sampled_from(dst))])
             # openings in degrees 10..130, so margins are half the widths
-            motions.append(Motion(d, math.radians(10 + 2 * a), math.radians(10 + 2 * b), action))
+            motions.append(Motion(d, math.radians(10 + 2 * a), math.radians(10 + 2 * b), action, omega))
     states = left + right
     goal = frozenset([draw(st.sampled_from(states))])
     return states, motions, goal
@@ -75,7 +77,7 @@ def oracle(search: SetSearch, start_m: int, goal_m: int):
 
     def runs(node):
         if node not in windows:
-            windows[node] = [(d, pred, w) for d in (CW, CCW) for pred, w in search._runs(node, d)]
+            windows[node] = [(key[0], pred, w) for key in search.by_dir for pred, w in search._runs(node, key)]
             margins.update(round(w.margin_deg, 9) for _, _, w in windows[node])
         return windows[node]
 
@@ -131,12 +133,12 @@ NARROW = (8.0, 16.0)
 def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
     """The calibrated model's second pass by brute force: Dijkstra over the
     sets themselves (no subset pruning) on the label (windows under
-    m_star + 0.25, under each of NARROW above that, motions), only windows of
+    m_star + 0.25, under each of NARROW above that, motions, slower ones), only windows of
     at least m_star. Returns the best label or None."""
     import heapq
 
     bins = [m_star + 0.25] + [t for t in NARROW if t > m_star + 0.25]
-    heap = [((0,) * (len(bins) + 1), goal_m)]
+    heap = [((0,) * (len(bins) + 2), goal_m)]
     done = set()
     while heap:
         label, node = heapq.heappop(heap)
@@ -145,11 +147,13 @@ def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
         if node in done:
             continue
         done.add(node)
-        for d in (CW, CCW):
-            for pred, w in search._runs(node, d):
+        for key in search.by_dir:
+            d = key[0]
+            for pred, w in search._runs(node, key):
                 if w.margin_deg < m_star - 1e-9:
                     continue
-                k = tuple(n + (w.margin_deg < t) for n, t in zip(label, bins)) + (label[-1] + 1,)
+                k = (tuple(n + (w.margin_deg < t) for n, t in zip(label, bins))
+                     + (label[-2] + 1, label[-1] + (w.omega is not None)))
                 if completes(search, start_m, node, pred, d):
                     heapq.heappush(heap, (k, -1))
                 heapq.heappush(heap, (k, pred))
@@ -176,9 +180,10 @@ def test_calibrated_search_has_the_fewest_narrow_windows(inst):
     m_star = min(s.window.margin_deg for s in base)
     # as robust as the plain search's plan ...
     assert abs(min(s.window.margin_deg for s in steps) - m_star) < 1e-9
-    # ... and the fewest narrow windows, then the fewest motions
+    # ... and the fewest narrow windows, then the fewest motions, then the fewest slower ones
     bins = [m_star + 0.25] + [t for t in NARROW if t > m_star + 0.25]
-    got = tuple(sum(s.window.margin_deg < t for s in steps) for t in bins) + (len(steps),)
+    got = tuple(sum(s.window.margin_deg < t for s in steps) for t in bins) + (
+        len(steps), sum(s.window.omega is not None for s in steps))
     assert got == oracle_narrow(search, search.mask(start), search.mask(goal), m_star)
     assert len(steps) >= len(base)
     assert_replays(steps, start, goal)
