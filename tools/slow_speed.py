@@ -4,19 +4,28 @@ part: how many of the grid points the calibration speed leaves uncertain or
 unusable it makes certain, and how many goals the calibrated model reaches
 with and without it (docs/calibration.md "A slower speed").
 
-    .venv/bin/python tools/slow_speed.py [--slow 0.25] [--jobs 2] [PART.json ...]
+    .venv/bin/python tools/slow_speed.py [--slow 0.25] [--jobs 2] [--control]
+        [--verify N --out DIR] [PART.json ...]
 
 The calibration is the default one of `plancc compile` (mu tan(5 deg)
 rounded up to 0.05 .. the part's mu_max, e 0..0.3, +-5 deg servo error,
 12 trials per opening); a cached table without the slower speed is reused
 for the first pass. Symmetric parts are planned modulo symmetry, as in
-docs/results.md. Prints a Markdown table.
+docs/results.md. Prints a Markdown table. `--control` also re-samples
+the same grid points at the calibration speed with other trials (seed + 1):
+how many of them become certain by the luck of the draw alone. With --verify N, every plan
+that uses the slower speed is compiled with `plancc compile --calib-slow`
+and measured with `plancc verify --calibration` over N trials (seed 1, mu
+as calibrated, +-5 deg), beside the plan of the same goal without it; a
+second table follows.
 """
 
 from __future__ import annotations
 
 import argparse
 import glob
+import json
+import subprocess
 import sys
 import time
 from dataclasses import replace
@@ -34,18 +43,63 @@ from plancc.symmetry import rotational_symmetries  # noqa: E402
 from plancc.transitions import rest_states  # noqa: E402
 
 
-def goals(part, rig, mu_max, e, table) -> tuple[int, int, int]:
-    """(goals reached, of them plans with a slower step, total goals)."""
+def goals(part, rig, mu_max, e, table) -> tuple[int, list, int]:
+    """(goals reached, the goals whose plan has a slower step, total goals)."""
     sym = len(rotational_symmetries(part.geometry)) > 1
     p = Planner(part.geometry, rig, mu_max, e, PlanOptions(model="calibrated", modulo_symmetry=sym,
                                                            settle=DEFAULT_SETTLE), calibration=table)
-    reached = slow = 0
+    reached, slow = 0, []
     for g in p.rests:
         res = p.plan(g)
         if res.reachable:
             reached += 1
-            slow += any(s.window.omega is not None for s in res.steps)
+            if any(s.window.omega is not None for s in res.steps):
+                slow.append(g)
     return reached, slow, len(p.rests)
+
+
+def control(part, rig, rests, unc, jobs) -> int:
+    """Grid points left not certain by the calibration speed that another set
+    of trials at that same speed (seed + 1) finds certain."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from plancc import calibration as cal
+    from plancc.sim import simulate
+
+    table, _ = cached_table(part.geometry, rig, rests, unc, jobs=jobs)
+    tasks = [(s, d, j, phi, False) for s, d, j, phi, _ in cal._slow_tasks(table)]
+    other = replace(unc, seed=unc.seed + 1)
+    with ProcessPoolExecutor(jobs or None, initializer=cal._init_worker,
+                             initargs=(part.geometry, rig, other, simulate)) as pool:
+        got = list(pool.map(cal._run_cell, tasks, chunksize=4))
+    return sum(cal.Cell(phi, counts).certain() for (_, _, _, phi, _), (*_, counts) in zip(tasks, got))
+
+
+def plancc(*argv) -> subprocess.CompletedProcess:
+    r = subprocess.run([sys.executable, "-m", "plancc", *argv], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"slow_speed: plancc {' '.join(argv)}: {r.stderr.strip()}")
+    return r
+
+
+def verify_pair(path: str, part, goal, mu, slow: float, trials: int, out: Path) -> str:
+    """A Markdown row: the goal's plan with and without the slower speed, each verified."""
+    label = f"{goal.label(part.geometry.edge_names)}"
+    name = f"{goal.edge}:{goal.palm}"
+    sym = ["--modulo-symmetry"] if len(rotational_symmetries(part.geometry)) > 1 else []
+    cells = []
+    for tag, extra in (("fast", []), ("slow", ["--calib-slow", str(slow)])):
+        plan = out / f"{Path(path).stem}-{goal.edge}{goal.palm}-{tag}.bin"
+        info = json.loads(plancc("compile", path, "--goal", name, "-o", str(plan), "--json", *sym, *extra).stdout)
+        rep = out / f"{plan.stem}-verify.json"
+        plancc("verify", path, str(plan), "--calibration", info["calibration_file"], "--trials", str(trials),
+               "--seed", "1", "--mu", f"{mu[0]:g}..{mu[1]:g}", "--calib-error", "5", "--json", "--quiet",
+               "-o", str(rep))
+        run = json.loads(rep.read_text())["runs"][0]
+        nslow = sum(st["calibrated_speed"] < 0.5 for st in info["steps"])
+        cells.append(f"{info['motions']} ({nslow}) | {info['cycle_time_s']:.1f} | {info['margin_min_deg']:.1f} | "
+                     f"{run['success']}/{run['trials']}")
+    return f"| {part.name} | {label} | " + " | ".join(cells) + " |"
 
 
 def main() -> int:
@@ -53,10 +107,19 @@ def main() -> int:
     ap.add_argument("parts", nargs="*", default=sorted(glob.glob(str(ROOT / "parts/*.json"))))
     ap.add_argument("--slow", type=float, default=0.25, help="the slower speed (rad/s, default 0.25)")
     ap.add_argument("--jobs", type=int, default=None)
+    ap.add_argument("--control", action="store_true",
+                    help="re-sample the same points at the calibration speed with other trials")
+    ap.add_argument("--verify", type=int, default=0, metavar="N",
+                    help="verify each plan that uses the slower speed over N trials (default: no)")
+    ap.add_argument("--out", default=str(ROOT / "out/slow"), help="plans and verify reports (with --verify)")
     args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    pairs = []
     print(f"| part | points sampled slower | uncertain → certain | unusable → certain "
-          f"| goals, 0.5 rad/s only | goals with {args.slow:g} rad/s (plans using it) | time (s) |")
-    print("|---|---|---|---|---|---|---|")
+          + ("| control: certain at 0.5 rad/s, other trials " if args.control else "")
+          + f"| goals, 0.5 rad/s only | goals with {args.slow:g} rad/s (plans using it) |")
+    print("|---|---|---|---|---|---|" + ("---|" if args.control else ""))
     for path in args.parts:
         part = load_part(path)
         rig = THESIS_RIG.in_units(part.units)
@@ -71,11 +134,22 @@ def main() -> int:
                                progress=stderr_progress(f"{part.name}: calibrating slower"))
         took = time.time() - t0
         sm = slow.slow_summary()
+        ctl = f"| {control(part, rig, rests, unc, args.jobs)} of {sm['points']} " if args.control else ""
         g0, _, n = goals(part, rig, mu_max, e, fast)
         g1, used, _ = goals(part, rig, mu_max, e, slow)
         print(f"| {part.name} | {sm['points']} | {sm['uncertain_to_certain']} of {sm['uncertain']} "
-              f"| {sm['unusable_to_certain']} of {sm['unusable']} | {g0}/{n} | {g1}/{n} ({used}) "
-              f"| {took:.0f} |", flush=True)
+              f"| {sm['unusable_to_certain']} of {sm['unusable']} {ctl}| {g0}/{n} | {g1}/{n} ({len(used)}) |",
+              flush=True)
+        if took > 1:
+            sys.stderr.write(f"{part.name}: calibration {took:.0f} s\n")
+        pairs += [(path, part, g, unc.mu) for g in used]
+    if args.verify and pairs:
+        print()
+        print(f"| part | goal | motions (slower), 0.5 only | cycle (s) | min margin (deg) | success "
+              f"| motions (slower), with {args.slow:g} | cycle (s) | min margin (deg) | success |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        for path, part, g, mu in pairs:
+            print(verify_pair(path, part, g, mu, args.slow, args.verify, out), flush=True)
     return 0
 
 

@@ -214,7 +214,7 @@ def result_json(part, planner, res) -> dict:
 def calibrated_outcomes(planner, step, names) -> dict:
     """With the calibrated model: per moving state, the outcome shares seen in
     the calibration at the step's opening and speed (outcome: 'EDGE:PALM' by
-    name or a failure kind)."""
+    name or a failure kind), and that speed (rad/s)."""
     table = planner.calibration
     if table is None:
         return {}
@@ -228,7 +228,8 @@ def calibrated_outcomes(planner, step, names) -> dict:
             continue
         freqs = table.outcome_frequencies(s, w.direction, w.phi, slow=w.omega is not None)
         out[s.label(names)] = {outcome_label(k, names): round(v, 4) for k, v in freqs.items()}
-    return {"calibrated_outcomes": out}
+    return {"calibrated_outcomes": out,
+            "calibrated_speed": w.omega if w.omega is not None else table.uncertainty.omega}
 
 
 def _summary_line(part, res) -> str:

@@ -160,7 +160,11 @@ class SetSearch:
         the simulated rig, on a calibration table of format 1, the house plan
         to a:left with seven 0.5 deg windows (12 motions) succeeded in 77 % of
         200 trials, the one with three such windows (17 motions) in 99 % of
-        500 (docs/calibration.md).
+        500 (docs/calibration.md). With `narrow_deg`, M is at most its
+        largest threshold: wider windows are not narrow, and all count as
+        equally wide (else a window a grid step wider, e.g. at a slower
+        speed, would win over a faster or shorter plan whose windows are
+        all wide).
 
         When that plan has more than `max_motions` motions (what a plan file
         holds), the shortest plan of margin at least M is returned instead
@@ -181,6 +185,8 @@ class SetSearch:
         if best is None:
             return None
         m_star = -best[0][0]
+        if self.narrow_deg:
+            m_star = min(m_star, max(self.narrow_deg))
         bins = ([m_star + 0.25] + [t for t in self.narrow_deg if t > m_star + 0.25]) if self.narrow_deg else []
 
         def narrow_counts(label, w):

@@ -363,6 +363,7 @@ def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, cap
     for g in doc["goals"]:
         if g["reachable"]:
             for st in g["steps"]:
+                assert st["calibrated_speed"] == 0.5 and st["omega"] <= 0.5
                 shares = st["calibrated_outcomes"]
                 assert shares and all(abs(sum(v.values()) - 1.0) < 1e-3 for v in shares.values())
     capsys.readouterr()

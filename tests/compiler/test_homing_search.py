@@ -66,12 +66,14 @@ def assert_replays(steps, start: frozenset, goal: frozenset) -> None:
     assert cur <= goal
 
 
-def oracle(search: SetSearch, start_m: int, goal_m: int):
+def oracle(search: SetSearch, start_m: int, goal_m: int, at: float | None = None):
     """Best (margin, -length), or None: for each margin threshold from the
     largest down, a breadth-first search over the sets themselves (a set is
     visited once; no set is pruned for being a subset of another), using
     only windows of at least that margin. The first threshold with a plan is
-    the best smallest margin; its BFS depth the shortest length at it."""
+    the best smallest margin; its BFS depth the shortest length at it.
+    `at`: only that threshold (the shortest plan whose windows are all at
+    least that wide)."""
     windows = {}
     margins = set()
 
@@ -88,7 +90,7 @@ def oracle(search: SetSearch, start_m: int, goal_m: int):
             if pred not in seen:
                 seen.add(pred)
                 todo.append(pred)
-    for m in sorted(margins, reverse=True):
+    for m in sorted(margins, reverse=True) if at is None else [round(at, 9)]:
         level, seen, length = [goal_m], {goal_m}, 0
         while level:
             length += 1
@@ -177,15 +179,18 @@ def test_calibrated_search_has_the_fewest_narrow_windows(inst):
     assert (base is None) == (steps is None)
     if not steps:
         return
-    m_star = min(s.window.margin_deg for s in base)
-    # as robust as the plain search's plan ...
-    assert abs(min(s.window.margin_deg for s in steps) - m_star) < 1e-9
+    # as robust as the plain search's plan, up to the widest narrow threshold ...
+    m_star = min(min(s.window.margin_deg for s in base), max(NARROW))
+    assert min(s.window.margin_deg for s in steps) >= m_star - 1e-9
+    if m_star < max(NARROW):
+        assert abs(min(s.window.margin_deg for s in steps) - m_star) < 1e-9
     # ... and the fewest narrow windows, then the fewest motions, then the fewest slower ones
     bins = [m_star + 0.25] + [t for t in NARROW if t > m_star + 0.25]
     got = tuple(sum(s.window.margin_deg < t for s in steps) for t in bins) + (
         len(steps), sum(s.window.omega is not None for s in steps))
     assert got == oracle_narrow(search, search.mask(start), search.mask(goal), m_star)
-    assert len(steps) >= len(base)
+    if m_star < max(NARROW):
+        assert len(steps) >= len(base)
     assert_replays(steps, start, goal)
 
 
@@ -198,14 +203,17 @@ def test_a_plan_too_long_for_the_file_falls_back_to_the_shortest(inst, slack):
     search, start, goal, base, narrow = plain_and_narrow(inst)
     if not narrow:
         return
-    m_star = min(s.window.margin_deg for s in base)
-    limit = len(base) + slack
+    # the calibrated search's best margin is capped at the widest narrow threshold
+    m_star = min(min(s.window.margin_deg for s in base), max(NARROW))
+    shortest = -oracle(search, search.mask(start), search.mask(goal), at=m_star)[1]
+    assert shortest <= len(base)
+    limit = shortest + slack
     got = search.search(start, goal, max_motions=limit)
     if len(narrow) <= limit:
         assert got == narrow
     else:
-        assert len(got) == len(base)
-        assert abs(min(s.window.margin_deg for s in got) - m_star) < 1e-9
+        assert len(got) == shortest
+        assert min(s.window.margin_deg for s in got) >= m_star - 1e-9
         assert_replays(got, start, goal)
     # a limit under the shortest plan still gives the shortest (the caller rejects it)
-    assert len(search.search(start, goal, max_motions=len(base) - 1)) == len(base)
+    assert len(search.search(start, goal, max_motions=shortest - 1)) == shortest
