@@ -387,13 +387,13 @@ class CalibrationTable:
             s = State(int(row["edge"]), row["palm"])
             if s.palm not in (LEFT, RIGHT) or row["direction"] not in (CW, CCW):
                 raise ValueError(f"bad cell row {row!r}")
-            t.cells[(s, row["direction"])] = {
-                int(j): Cell(t.phi(int(j)), {str(k): int(v) for k, v in counts.items()})
-                for j, counts in row["samples"].items()}
+            def cells(samples):
+                return {int(j): Cell(t.phi(int(j)), {str(k): int(v) for k, v in counts.items()})
+                        for j, counts in samples.items()}
+
+            t.cells[(s, row["direction"])] = cells(row["samples"])
             if row.get("slow"):
-                t.slow[(s, row["direction"])] = {
-                    int(j): Cell(t.phi(int(j)), {str(k): int(v) for k, v in counts.items()})
-                    for j, counts in row["slow"].items()}
+                t.slow[(s, row["direction"])] = cells(row["slow"])
         return t
 
 

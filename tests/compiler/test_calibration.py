@@ -390,6 +390,20 @@ def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, cap
     assert main(["compile", str(RECT), "--calib-step", "0"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "fine step" in err
+    for bad in ("0.6", "0.01"):
+        assert main(["compile", str(RECT), "--calib-slow", bad]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "slower calibration speed" in err
+    # the slower speed on the real rig: a second pass on top of the cached first one
+    assert main(argv + ["--calib-slow", "0.25"]) == 0
+    capsys.readouterr()
+    slow_files = set((tmp_path / "cache").glob("calib-*.json")) - set(files)
+    assert len(slow_files) == 1 and files[0].stat().st_mtime_ns == stamp
+    slow = cal.load_table(next(iter(slow_files)))
+    first = cal.load_table(files[0])
+    assert slow.cells == first.cells and slow.slow and slow.uncertainty.slow_omega == 0.25
+    doc2 = json.loads(rep.read_text())
+    assert sum(g["reachable"] for g in doc2["goals"]) >= sum(g["reachable"] for g in doc["goals"])
 
 
 def test_default_friction_floor_follows_the_servo_error():
