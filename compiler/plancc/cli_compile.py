@@ -51,7 +51,7 @@ def add_calibration_options(c) -> None:
     g.add_argument("--calib-slow", type=nonnegative_number, default=0.0, metavar="RAD_S",
                    help="also calibrate the tilt at this slower palm speed where the calibration speed "
                         "(0.5 rad/s) is not certain, and let the plan use it there (default: 0, off; "
-                        "about doubles the calibration time, docs/calibration.md)")
+                        "its second pass takes half to once as long as the first, docs/calibration.md)")
     g.add_argument("--calib-seed", type=int, default=0, metavar="S", help="seed of the calibration trials")
     g.add_argument("--jobs", type=_int_type(1, 1024, "--jobs"), default=None, metavar="J",
                    help="processes for the calibration (default: one per core)")
