@@ -58,15 +58,15 @@ def goals(part, rig, mu_max, e, table) -> tuple[int, list, int]:
     return reached, slow, len(p.rests)
 
 
-def control(part, rig, rests, unc, jobs) -> int:
-    """Grid points left not certain by the calibration speed that another set
-    of trials at that same speed (seed + 1) finds certain."""
+def control(part, rig, table, jobs) -> int:
+    """Grid points of `table` left not certain by the calibration speed that
+    another set of trials at that same speed (seed + 1) finds certain."""
     from concurrent.futures import ProcessPoolExecutor
 
     from plancc import calibration as cal
     from plancc.sim import simulate
 
-    table, _ = cached_table(part.geometry, rig, rests, unc, jobs=jobs)
+    unc = table.uncertainty
     tasks = [(s, d, j, phi, False) for s, d, j, phi, _ in cal._slow_tasks(table)]
     other = replace(unc, seed=unc.seed + 1)
     with ProcessPoolExecutor(jobs or None, initializer=cal._init_worker,
@@ -134,7 +134,7 @@ def main() -> int:
                                progress=stderr_progress(f"{part.name}: calibrating slower"))
         took = time.time() - t0
         sm = slow.slow_summary()
-        ctl = f"| {control(part, rig, rests, unc, args.jobs)} of {sm['points']} " if args.control else ""
+        ctl = f"| {control(part, rig, fast, args.jobs)} of {sm['points']} " if args.control else ""
         g0, _, n = goals(part, rig, mu_max, e, fast)
         g1, used, _ = goals(part, rig, mu_max, e, slow)
         print(f"| {part.name} | {sm['points']} | {sm['uncertain_to_certain']} of {sm['uncertain']} "

@@ -235,7 +235,9 @@ def test_motions_cover_the_grid_and_follow_the_table(table):
 
 
 def replay(table, plan_steps, starts):
-    """Carry every start state through the table's outcome sets."""
+    """Carry every start state through the table's outcome sets, each tilt
+    at the speed its window holds at (a slower window through
+    `slow_cells_along`)."""
     cur = set(starts)
     for info in plan_steps:
         w = info.window
@@ -245,9 +247,9 @@ def replay(table, plan_steps, starts):
             if tilt_direction_from(s.palm) != w.direction:
                 nxt.add(s)
                 continue
-            a = table.action(s, w.direction, j)
-            assert a is not None, (s, w)
-            nxt |= a
+            c = (table.slow_cells_along if w.omega is not None else table.cells_along)(s, w.direction)[j]
+            assert c is not None and c.action() is not None, (s, w)
+            nxt |= c.action()
         cur = nxt
     return cur
 
@@ -542,24 +544,6 @@ def test_the_slow_trial_tilts_at_the_slower_speed():
     assert tilt_speed(sample(fast, cal.SAMPLE_RATE_HZ)) == pytest.approx(0.5, abs=0.01)
 
 
-def replay_at_speed(table, plan_steps, starts):
-    """`replay`, each tilt through the table at the speed its window holds at."""
-    cur = set(starts)
-    for info in plan_steps:
-        w = info.window
-        j = int(round((w.phi - table.phi_lo) / table.step))
-        nxt = set()
-        for s in cur:
-            if tilt_direction_from(s.palm) != w.direction:
-                nxt.add(s)
-                continue
-            c = (table.slow_cells_along if w.omega is not None else table.cells_along)(s, w.direction)[j]
-            assert c is not None and c.action() is not None, (s, w)
-            nxt |= c.action()
-        cur = nxt
-    return cur
-
-
 def test_plans_use_the_slower_speed_where_it_helps():
     """On a stand-in rig where fast tilts overshoot at high friction, the
     slower calibrated speed reaches more goals; its steps run no faster than
@@ -582,7 +566,7 @@ def test_plans_use_the_slower_speed_where_it_helps():
             if not res.reachable:
                 continue
             reached[name] += 1
-            assert replay_at_speed(table, res.steps, p.rests) == {goal}
+            assert replay(table, res.steps, p.rests) == {goal}
             tilts = [st for st in res.plan.steps if st.kind.startswith("TILT")]
             for info, st in zip(res.steps, tilts):
                 if info.window.omega is not None:
