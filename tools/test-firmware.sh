@@ -37,20 +37,27 @@ fuzzer_runtime_ok() {
   rm -rf "$d"
   return $rc
 }
-if [ "$FUZZ_SECONDS" != 0 ] && have clang && ! fuzzer_runtime_ok; then
-  v=$(clang --version | sed -n 's/.*clang version \([0-9]*\).*/\1/p' | head -1)
-  missing+=("libclang-rt-${v:-14}-dev")
-fi
-if [ ${#missing[@]} -gt 0 ]; then
+apt_updated=
+install_missing() {
+  [ ${#missing[@]} -gt 0 ] || return 0
   if [ "$(id -u)" = 0 ] && have apt-get; then
     echo "test-firmware: installing ${missing[*]}"
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
+    [ -n "$apt_updated" ] || { apt-get update -qq; apt_updated=1; }
     apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+    missing=()
   else
     echo "test-firmware: missing packages: ${missing[*]} (run as root to install them with apt-get)" >&2
     exit 1
   fi
+}
+install_missing
+# clang's fuzzer runtime is a package of its own (libclang-rt-N-dev): it can
+# only be chosen once clang is there, so it is checked after the first install.
+if [ "$FUZZ_SECONDS" != 0 ] && have clang && ! fuzzer_runtime_ok; then
+  v=$(clang --version | sed -n 's/.*clang version \([0-9]*\).*/\1/p' | head -1)
+  missing+=("libclang-rt-${v:-14}-dev")
+  install_missing
 fi
 if [ "$FUZZ_SECONDS" != 0 ] && ! fuzzer_runtime_ok; then
   echo "test-firmware: clang cannot link -fsanitize=fuzzer,address,undefined (libclang-rt dev package?)" >&2
