@@ -9,7 +9,7 @@ at the chosen opening against what the check sees (docs/results.md).
 The plan is the one `plancc compile PART --goal GOAL [options]` makes (its
 cached table: built first if needed). The check trials are a Latin
 hypercube over the same uncertainty as the calibration's, from another seed,
-through the same trial (plancc.calibration.trial_plan: the start palm level,
+through the same trial (plancc.calibration.core.trial_plan: the start palm level,
 a squeeze from a cone 20 deg wider, the tilt, the release). Exit 0; 2 on bad
 arguments.
 """
@@ -27,10 +27,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "compiler"))
 
-from plancc import calibration as cal  # noqa: E402
-from plancc.cli_compile import _planner, _state, add_compile_parser  # noqa: E402
+from plancc.calibration import core as cal  # noqa: E402
+from plancc.cli.compile import _planner, _state, add_compile_parser  # noqa: E402
 from plancc.errors import PlanccError  # noqa: E402
-from plancc.homing import start_palm  # noqa: E402
+from plancc.planning.search import start_palm  # noqa: E402
 from plancc.sim import simulate  # noqa: E402
 
 

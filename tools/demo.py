@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT / "tests" / "e2e"))
 
 from e2e_support import HOST, Console, HostDevice, build_host  # noqa: E402
 
-from plancc.planfile import read_plan  # noqa: E402
-from plancc.trajectory import sample  # noqa: E402
+from plancc.formats.planfile import read_plan  # noqa: E402
+from plancc.plan.trajectory import sample  # noqa: E402
 
 # the firmware's default calibration (docs/firmware.md): the thesis' nominal table
 CAL = {"left": ((90.0, 1450.0), (180.0, 2250.0)), "right": ((0.0, 1025.0), (90.0, 1825.0))}

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Write the shared test vectors in tests/vectors/ (tests/vectors/README.md).
 
-For each case: compile the plan with the real compiler (`plancc.planner`),
+For each case: compile the plan with the real compiler (`plancc.planning.planner`),
 write NAME.bin, NAME.json (what `plancc show --json` prints) and NAME.csv
 (what `plancc trajectory --rate 50 --csv` prints). Deterministic: the same
 code gives the same bytes, and tests/compiler/test_vectors.py checks that
@@ -23,12 +23,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "compiler"))
 
-from plancc.cli_plan import show_json  # noqa: E402
-from plancc.partfile import load_part, parse_state  # noqa: E402
-from plancc.planfile import encode_plan, plan_id  # noqa: E402
-from plancc.planner import Planner, PlanOptions  # noqa: E402
-from plancc.rig import THESIS_RIG  # noqa: E402
-from plancc.trajectory import sample  # noqa: E402
+from plancc.cli.show import show_json  # noqa: E402
+from plancc.formats.partfile import load_part, parse_state  # noqa: E402
+from plancc.formats.planfile import encode_plan, plan_id  # noqa: E402
+from plancc.planning.planner import Planner, PlanOptions  # noqa: E402
+from plancc.model.rig import THESIS_RIG  # noqa: E402
+from plancc.plan.trajectory import sample  # noqa: E402
 
 RATE = 50.0
 # name: (part file, model, goal, start, modulo symmetry[, other PlanOptions])
@@ -56,7 +56,7 @@ def build(name: str):
     if not res.reachable:
         raise SystemExit(f"make_vectors: {name}: no plan: {res.reason}")
     data = encode_plan(res.plan)
-    from plancc.planfile import decode_plan
+    from plancc.formats.planfile import decode_plan
     plan = decode_plan(data, name)
     doc = show_json(plan, plan_id(data))
     rows = sample(plan, RATE)

@@ -25,11 +25,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "compiler"))
 
 
-from plancc.cli import main as plancc  # noqa: E402
+from plancc.cli.main import main as plancc  # noqa: E402
 from plancc.draw.animation import write_gif  # noqa: E402
-from plancc.partfile import load_part  # noqa: E402
-from plancc.rig import THESIS_RIG  # noqa: E402
-from plancc.states import LEFT, State  # noqa: E402
+from plancc.formats.partfile import load_part  # noqa: E402
+from plancc.model.rig import THESIS_RIG  # noqa: E402
+from plancc.model.states import LEFT, State  # noqa: E402
 
 HOUSE = ROOT / "parts" / "house.json"
 

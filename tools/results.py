@@ -48,8 +48,8 @@ def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
 
 def symmetric(part: str) -> bool:
     sys.path.insert(0, str(ROOT / "compiler"))
-    from plancc.partfile import load_part
-    from plancc.symmetry import rotational_symmetries
+    from plancc.formats.partfile import load_part
+    from plancc.model.symmetry import rotational_symmetries
 
     return len(rotational_symmetries(load_part(part).geometry)) > 1
 
@@ -117,7 +117,7 @@ def calibration_summary(path: str) -> dict:
     """The shares of a calibration table's sampled grid points
     (CalibrationTable.summary) and its number of simulations."""
     sys.path.insert(0, str(ROOT / "compiler"))
-    from plancc.calibration import load_table
+    from plancc.calibration.core import load_table
 
     t = load_table(path)
     sm = t.summary()

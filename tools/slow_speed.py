@@ -34,13 +34,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "compiler"))
 
-from plancc.calibration import Uncertainty, cached_table, stderr_progress  # noqa: E402
-from plancc.cli_compile import DEFAULT_SETTLE, default_mu_floor  # noqa: E402
-from plancc.partfile import load_part  # noqa: E402
-from plancc.planner import Planner, PlanOptions  # noqa: E402
-from plancc.rig import THESIS_RIG  # noqa: E402
-from plancc.symmetry import rotational_symmetries  # noqa: E402
-from plancc.transitions import rest_states  # noqa: E402
+from plancc.calibration.core import Uncertainty, cached_table, stderr_progress  # noqa: E402
+from plancc.cli.compile import DEFAULT_SETTLE, default_mu_floor  # noqa: E402
+from plancc.formats.partfile import load_part  # noqa: E402
+from plancc.planning.planner import Planner, PlanOptions  # noqa: E402
+from plancc.model.rig import THESIS_RIG  # noqa: E402
+from plancc.model.symmetry import rotational_symmetries  # noqa: E402
+from plancc.mechanics.transitions import rest_states  # noqa: E402
 
 
 def goals(part, rig, mu_max, e, table) -> tuple[int, list, int]:
@@ -63,7 +63,7 @@ def control(part, rig, table, jobs) -> int:
     another set of trials at that same speed (seed + 1) finds certain."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from plancc import calibration as cal
+    from plancc.calibration import core as cal
     from plancc.sim import simulate
 
     unc = table.uncertainty

@@ -1,3 +1,3 @@
-from plancc.cli import main
+from plancc.cli.main import main
 
 raise SystemExit(main())

@@ -1,6 +1,6 @@
 """Independent brute-force quasi-static model of a tilt in the two-palm cone.
 
-Purpose: check the library's Lemma 9 tilt outcomes (plancc.transitions) by a
+Purpose: check the library's Lemma 9 tilt outcomes (plancc.mechanics.transitions) by a
 computation that shares nothing with it but the hull and the CG. It does not
 use breakpoints, resting frames, roll tables or stability flags: it follows
 the minimum of the part's potential energy while the cone tilts (thesis

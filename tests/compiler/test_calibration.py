@@ -16,12 +16,12 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-from plancc import calibration as cal
-from plancc.partfile import load_part
-from plancc.planner import Planner, PlanOptions
-from plancc.rig import THESIS_RIG
-from plancc.states import CW, LEFT, RIGHT, State, other_palm, tilt_direction_from
-from plancc.transitions import rest_states
+from plancc.calibration import core as cal
+from plancc.formats.partfile import load_part
+from plancc.planning.planner import Planner, PlanOptions
+from plancc.model.rig import THESIS_RIG
+from plancc.model.states import CW, LEFT, RIGHT, State, other_palm, tilt_direction_from
+from plancc.mechanics.transitions import rest_states
 
 ROOT = Path(__file__).resolve().parents[2]
 HOUSE = load_part(ROOT / "parts/house.json")
@@ -56,10 +56,10 @@ _TILTERS: dict = {}
 
 
 def geometric_simulate(geom, rig, rows, start, physics, **kw):
-    """The frictionless quasistatic tilt outcome (plancc.tilting), except within
+    """The frictionless quasistatic tilt outcome (plancc.mechanics.tilting), except within
     3 deg + 20 deg * mu above each of the state's breakpoints, where friction
     may hold the part ('moving' stands for that failure)."""
-    from plancc.tilting import Tilter
+    from plancc.mechanics.tilting import Tilter
 
     t = _TILTERS.setdefault(id(geom), Tilter(geom))
     phi = float(rows[:, 1].min())   # the tilt's opening (the trial squeezes to it, then releases)
@@ -120,7 +120,7 @@ def test_trial_physics_is_a_latin_hypercube_and_reproducible():
 
 
 def test_trial_plan_squeezes_tilts_and_releases_within_the_rig():
-    from plancc.trajectory import palm_extremes, sample, segments
+    from plancc.plan.trajectory import palm_extremes, sample, segments
 
     for s in (State(0, LEFT), State(1, RIGHT)):
         for deg in (31.0, 90.0, 170.0):
@@ -259,7 +259,7 @@ def assert_released(plan, tilt_phis, squeeze_deg):
     every tilt is followed by a release (the landing palm held level, the cone
     squeeze_deg wider than this tilt's and the next one's opening, short of
     pi) and the next tilt's squeeze comes from there; the file is valid."""
-    from plancc.planfile import decode_plan, encode_plan
+    from plancc.formats.planfile import decode_plan, encode_plan
 
     steps = list(plan.steps)
     if steps[0].kind == "MOVE":
@@ -349,7 +349,7 @@ def test_real_calibration_is_deterministic_for_a_seed():
 
 def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, capsys):
     pytest.importorskip("plancc.sim")
-    from plancc.cli import main
+    from plancc.cli.main import main
 
     monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path / "cache"))
     rep = tmp_path / "goals.json"
@@ -409,7 +409,7 @@ def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, cap
 
 
 def test_default_friction_floor_follows_the_servo_error():
-    from plancc.cli_compile import default_mu_floor
+    from plancc.cli.compile import default_mu_floor
 
     # below tan(error) a part slides off a palm that should be level
     for err in (0.0, 1.0, 2.0, 5.0, 8.0):
@@ -421,7 +421,7 @@ def test_default_friction_floor_follows_the_servo_error():
 
 
 def test_calibrated_analysis_follows_the_table(table, tmp_path):
-    from plancc.explain import propagate
+    from plancc.plan.replay import propagate
 
     ana = cal.CalibratedAnalysis(table, REST)
     s = State(0, LEFT)
@@ -433,8 +433,8 @@ def test_calibrated_analysis_follows_the_table(table, tmp_path):
     runs = [t for t in ana.transitions if t.start == s]
     assert len(runs) < 12
     # a one-tilt plan propagates to the table's outcome
-    from plancc.planfile import Plan, Step
-    from plancc.regions import beta_max
+    from plancc.formats.planfile import Plan, Step
+    from plancc.mechanics.regions import beta_max
     phi = math.radians(100.0)
     plan = Plan(steps=(Step("TILT_CW", phi, -beta_max(phi), 0.5, 0.5),), load_phi=phi,
                 load_beta=beta_max(phi), accel=1.0, start=s, goal=State(2, RIGHT), edge_count=5,
@@ -532,7 +532,7 @@ def test_the_slower_speed_is_sampled_where_the_first_is_not_certain():
 
 
 def test_the_slow_trial_tilts_at_the_slower_speed():
-    from plancc.trajectory import sample
+    from plancc.plan.trajectory import sample
 
     unc = cal.Uncertainty(slow_omega=0.2)
     phi = math.radians(90.0)
@@ -549,7 +549,7 @@ def test_plans_use_the_slower_speed_where_it_helps():
     slower calibrated speed reaches more goals; its steps run no faster than
     it, replay through its cells, and verify's expectations follow it."""
     pytest.importorskip("plancc.sim")
-    from plancc.explain import propagate
+    from plancc.plan.replay import propagate
 
     geom = HOUSE.geometry
     rests = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="robust")).rests

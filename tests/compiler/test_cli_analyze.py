@@ -12,11 +12,11 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from plancc.cli import main
+from plancc.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[2]
 PARTS = sorted((ROOT / "parts").glob("*.json"))
-SCHEMA = json.loads(resources.files("plancc").joinpath("schemas/analysis.schema.json").read_text())
+SCHEMA = json.loads(resources.files("plancc.formats").joinpath("schemas/analysis.schema.json").read_text())
 
 
 def run(capsys, *args):

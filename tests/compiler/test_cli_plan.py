@@ -1,5 +1,5 @@
 """`plancc show` and `plancc trajectory` (compiler/plancc/cli_plan.py), run
-through a small argparse parser built the way plancc.cli builds its own."""
+through a small argparse parser built the way plancc.cli.main builds its own."""
 
 import csv
 import io
@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from plancc import trajectory as tr
-from plancc.cli import _Parser
-from plancc.cli_plan import add_show_parser, add_trajectory_parser, show_rows
+from plancc.plan import trajectory as tr
+from plancc.cli.main import _Parser
+from plancc.cli.show import add_show_parser, add_trajectory_parser, show_rows
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanccError, PlanError
-from plancc.planfile import Plan, Step, decode_plan, encode_plan, plan_id, read_plan
-from plancc.states import State
+from plancc.formats.planfile import Plan, Step, decode_plan, encode_plan, plan_id, read_plan
+from plancc.model.states import State
 
 PI = math.pi
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from plancc.analysis import analyze
-from plancc.cli import main
+from plancc.mechanics.analysis import analyze
+from plancc.cli.main import main
 from plancc.draw import common
 from plancc.draw.animation import write_gif
 from plancc.draw.graph import graph_data, interval_text
@@ -19,16 +19,16 @@ from plancc.draw.part import edge_labels
 from plancc.draw.plan import plan_panels, strip_figure
 from plancc.draw.shadows import shadow_polygons
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanError
-from plancc.explain import expected_states
-from plancc.partfile import load_part
-from plancc.planfile import encode_plan
-from plancc.planner import Planner, PlanOptions
-from plancc.regions import beta_interval
-from plancc.rig import THESIS_RIG
-from plancc.stability import edge_support
-from plancc.states import LEFT, RIGHT, State
-from plancc.trajectory import palm_angles
-from plancc.transitions import rest_states
+from plancc.plan.replay import expected_states
+from plancc.formats.partfile import load_part
+from plancc.formats.planfile import encode_plan
+from plancc.planning.planner import Planner, PlanOptions
+from plancc.mechanics.regions import beta_interval
+from plancc.model.rig import THESIS_RIG
+from plancc.mechanics.stability import edge_support
+from plancc.model.states import LEFT, RIGHT, State
+from plancc.plan.trajectory import palm_angles
+from plancc.mechanics.transitions import rest_states
 
 ROOT = Path(__file__).resolve().parents[2]
 HOUSE = ROOT / "parts" / "house.json"

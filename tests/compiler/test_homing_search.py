@@ -1,4 +1,4 @@
-"""The set search (plancc.homing.SetSearch) against a plain oracle.
+"""The set search (plancc.planning.search.SetSearch) against a plain oracle.
 
 The search promises the most robust plan (largest smallest margin), and the
 shortest among those. On random motion sets the oracle finds the same by
@@ -15,9 +15,9 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plancc.homing import SetSearch, middle_opening, start_palm
-from plancc.states import CCW, CW, LEFT, RIGHT, State
-from plancc.transitions import Motion
+from plancc.planning.search import SetSearch, middle_opening, start_palm
+from plancc.model.states import CCW, CW, LEFT, RIGHT, State
+from plancc.mechanics.transitions import Motion
 
 @st.composite
 def instances(draw):

@@ -10,12 +10,12 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from plancc.friction import mu_crit
-from plancc.geometry import part_geometry
-from plancc.stability import edge_support
-from plancc.states import LEFT, RIGHT, State
-from plancc.symmetry import symmetry_order
-from plancc.transitions import tilt_bands
+from plancc.mechanics.friction import mu_crit
+from plancc.model.geometry import part_geometry
+from plancc.mechanics.stability import edge_support
+from plancc.model.states import LEFT, RIGHT, State
+from plancc.model.symmetry import symmetry_order
+from plancc.mechanics.transitions import tilt_bands
 
 
 @st.composite

@@ -2,9 +2,9 @@
 
 tests/compiler/quasistatic.py follows the minimum of the part's potential
 energy while the cone tilts in small steps (frictionless, quasi-static,
-infinite palms; thesis §3.1). It shares nothing with plancc.transitions,
-plancc.regions or plancc.stability; from the library it only takes the hull
-and the CG (plancc.geometry.part_geometry), and the hull is cross-checked with
+infinite palms; thesis §3.1). It shares nothing with plancc.mechanics.transitions,
+plancc.mechanics.regions or plancc.mechanics.stability; from the library it only takes the hull
+and the CG (plancc.model.geometry.part_geometry), and the hull is cross-checked with
 scipy.
 
 The library has two transition models. "quasistatic" (the default) follows
@@ -39,9 +39,9 @@ from scipy.spatial import ConvexHull
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import quasistatic as qs  # noqa: E402
 
-from plancc.geometry import part_geometry  # noqa: E402
-from plancc.states import State  # noqa: E402
-from plancc.transitions import lemma9_bands, tilt_bands  # noqa: E402
+from plancc.model.geometry import part_geometry  # noqa: E402
+from plancc.model.states import State  # noqa: E402
+from plancc.mechanics.transitions import lemma9_bands, tilt_bands  # noqa: E402
 
 DEG = math.pi / 180.0
 

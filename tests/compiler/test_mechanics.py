@@ -14,14 +14,14 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 from shapely.geometry import Polygon
 
-from plancc.friction import frictionally_unstable, friction_roll_state, mu_crit, thesis_friction_rule
-from plancc.geometry import convex_hull, part_geometry, polygon_centroid, polygon_gyration_sq
-from plancc.regions import beta_interval, cone_contains, is_stably_supported, shadow_pieces
-from plancc.rig import Rig
-from plancc.stability import edge_support, roll_targets
-from plancc.states import LEFT, RIGHT, State
-from plancc.symmetry import symmetry_order
-from plancc.transitions import critical_openings, lemma9_bands, theorem16_motions, tilt_bands, tilt_transitions
+from plancc.mechanics.friction import frictionally_unstable, friction_roll_state, mu_crit, thesis_friction_rule
+from plancc.model.geometry import convex_hull, part_geometry, polygon_centroid, polygon_gyration_sq
+from plancc.mechanics.regions import beta_interval, cone_contains, is_stably_supported, shadow_pieces
+from plancc.model.rig import Rig
+from plancc.mechanics.stability import edge_support, roll_targets
+from plancc.model.states import LEFT, RIGHT, State
+from plancc.model.symmetry import symmetry_order
+from plancc.mechanics.transitions import critical_openings, lemma9_bands, theorem16_motions, tilt_bands, tilt_transitions
 
 HOUSE = [(-1, 0), (1, 0), (1, 2), (0, 3), (-1, 2)]  # thesis Figure 3.2 / 4.5 units
 A, B, C, D, E = range(5)
@@ -305,7 +305,7 @@ def test_theorem16_motions_partition_and_agree_with_bands(model):
 # --- equivalence-region shadows (Lemma 3, Theorem 6, §2.4) ---------------------
 
 def _supported_lp(g, state, phi, beta):
-    """Independent of plancc.regions: build the contact wrenches in the WORLD
+    """Independent of plancc.mechanics.regions: build the contact wrenches in the WORLD
     frame from palm angles and test -gravity with scipy's linprog."""
     psi_l = (math.pi + phi) / 2 + beta
     psi_r = (math.pi - phi) / 2 + beta

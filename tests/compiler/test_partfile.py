@@ -1,4 +1,4 @@
-"""plancc.partfile: every part in parts/ loads; every kind of bad input is a
+"""plancc.formats.partfile: every part in parts/ loads; every kind of bad input is a
 one-line PartError naming the file and the place."""
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ import jsonschema
 import numpy as np
 import pytest
 
-from plancc import partfile
+from plancc.formats import partfile
 from plancc.errors import EXIT_BAD_INPUT, PartError
-from plancc.partfile import load_part, load_schema, parse_state, part_from_dict
-from plancc.stability import edge_support
-from plancc.states import State
+from plancc.formats.partfile import load_part, load_schema, parse_state, part_from_dict
+from plancc.mechanics.stability import edge_support
+from plancc.model.states import State
 
 REPO = Path(__file__).resolve().parents[2]
 PARTS = sorted((REPO / "parts").glob("*.json"))

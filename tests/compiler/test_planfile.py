@@ -20,11 +20,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from plancc.errors import EXIT_BAD_INPUT, InputError, PlanError
-from plancc.partfile import load_part
-from plancc.planfile import (MAX_SIZE, Plan, Step, beta_max_units, canonical_description, decode_plan,
+from plancc.formats.partfile import load_part
+from plancc.formats.planfile import (MAX_SIZE, Plan, Step, beta_max_units, canonical_description, decode_plan,
                              encode_plan, fingerprint, plan_id, quantise, quantise_plan, read_plan)
-from plancc.rig import THESIS_RIG
-from plancc.states import State
+from plancc.model.rig import THESIS_RIG
+from plancc.model.states import State
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "plan-format.md"

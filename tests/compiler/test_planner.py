@@ -14,16 +14,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from plancc.cli import main
-from plancc.geometry import part_geometry
-from plancc.partfile import load_part
-from plancc.planfile import decode_plan, encode_plan
-from plancc.planner import Planner, PlanOptions, deepest_well
-from plancc.rig import THESIS_RIG
-from plancc.speed import impact_speed_limit, point_mass_tilt
-from plancc.states import LEFT, RIGHT, State
-from plancc.tilting import Tilter
-from plancc.trajectory import palm_angles
+from plancc.cli.main import main
+from plancc.model.geometry import part_geometry
+from plancc.formats.partfile import load_part
+from plancc.formats.planfile import decode_plan, encode_plan
+from plancc.planning.planner import Planner, PlanOptions, deepest_well
+from plancc.model.rig import THESIS_RIG
+from plancc.mechanics.speed import impact_speed_limit, point_mass_tilt
+from plancc.model.states import LEFT, RIGHT, State
+from plancc.mechanics.tilting import Tilter
+from plancc.plan.trajectory import palm_angles
 
 ROOT = Path(__file__).resolve().parents[2]
 HOUSE = part_geometry(np.array([(-2, 0), (2, 0), (2, 4), (0, 6), (-2, 4)], float))
@@ -108,7 +108,7 @@ def replay_with_transitions(p, res, start):
 
 
 def replay_exactly(geom, rule, res, start):
-    """Follow the plan with the quasistatic tilt itself (plancc.tilting) and
+    """Follow the plan with the quasistatic tilt itself (plancc.mechanics.tilting) and
     the friction rule: no bands, no search tables."""
     tilter = Tilter(geom)
     cur = {start}
@@ -265,7 +265,7 @@ def test_cli_unreachable_goal_exits_3_with_a_reason(capsys):
 def test_cli_bad_goal_exits_2_before_any_calibration(tmp_path, monkeypatch, capsys):
     """The default model calibrates for minutes on an empty cache: a bad --goal
     or --start must be refused first."""
-    from plancc import calibration
+    from plancc.calibration import core as calibration
 
     def no_calibration(*a, **kw):
         raise AssertionError("calibrated before checking the arguments")
@@ -314,7 +314,7 @@ def test_show_with_the_wrong_part_exits_2(capsys):
 
 
 def test_settle_holds_the_loading_pose_first_for_homing_plans_only():
-    from plancc.trajectory import path_at
+    from plancc.plan.trajectory import path_at
 
     base = planner(opts=PlanOptions.thesis())
     settled = planner(opts=replace(PlanOptions.thesis(), settle=2.0))

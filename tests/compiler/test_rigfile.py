@@ -1,4 +1,4 @@
-"""plancc.rigfile: defaults are the thesis rig; every kind of bad input is a
+"""plancc.formats.rigfile: defaults are the thesis rig; every kind of bad input is a
 one-line RigError naming the file and the place."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from plancc.errors import EXIT_BAD_INPUT, RigError
-from plancc.rig import THESIS_RIG
-from plancc.rigfile import load_rig, rig_from_dict
+from plancc.model.rig import THESIS_RIG
+from plancc.formats.rigfile import load_rig, rig_from_dict
 
 
 def write(tmp_path: Path, content, name: str = "rig.json") -> Path:

@@ -7,14 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from plancc.partfile import load_part
-from plancc.rig import THESIS_RIG
+from plancc.formats.partfile import load_part
+from plancc.model.rig import THESIS_RIG
 from plancc.sim import OUTCOME_KINDS, Outcome, Physics, hold_samples, simulate, tilt_samples
 from plancc.sim.classify import rest_state
 from plancc.sim.placement import start_pose
-from plancc.geometry import outward_normal_angles, rotation
-from plancc.states import LEFT, RIGHT, State
-from plancc.trajectory import COLUMNS
+from plancc.model.geometry import outward_normal_angles, rotation
+from plancc.model.states import LEFT, RIGHT, State
+from plancc.plan.trajectory import COLUMNS
 
 ROOT = Path(__file__).resolve().parents[2]
 PI = math.pi
@@ -173,7 +173,7 @@ def test_jammed_on_a_vertex(house):
 
 def test_units_do_not_matter(house):
     """The same house in millimetres on the same rig in millimetres: the same trial."""
-    from plancc.geometry import part_geometry
+    from plancc.model.geometry import part_geometry
     geom, rig = house
     geom_mm = part_geometry(np.array([[-2, 0], [2, 0], [2, 4], [0, 6], [-2, 4]]) * 10.0)
     rig_mm = THESIS_RIG.in_units("mm")

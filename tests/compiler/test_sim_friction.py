@@ -1,5 +1,5 @@
 """The simulated rig against the thesis' friction experiments (Zumel §4.3,
-Tables 4.1 and 4.3) and against plancc.friction, the independent prediction.
+Tables 4.1 and 4.3) and against plancc.mechanics.friction, the independent prediction.
 
 The part rests on one stable edge on the right palm, pre-tilted so that its
 free end is up (the part is pushed towards the hinge, the thesis' set-up:
@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from plancc.friction import mu_crit, slides, sticking_angle
-from plancc.partfile import load_part
-from plancc.rig import THESIS_RIG
+from plancc.mechanics.friction import mu_crit, slides, sticking_angle
+from plancc.formats.partfile import load_part
+from plancc.model.rig import THESIS_RIG
 from plancc.sim import Physics, hold_samples, simulate
-from plancc.states import RIGHT, State
+from plancc.model.states import RIGHT, State
 
 from pathlib import Path
 

@@ -1,5 +1,5 @@
 """Single tilts in the simulated rig against the analysis (Lemma 9 / the
-quasi-static model, plancc.tilting; the table of docs/mechanics.md).
+quasi-static model, plancc.mechanics.tilting; the table of docs/mechanics.md).
 
 The house starts at rest on each of its edges on the horizontal left palm,
 near the hinge (start_pos 0.1), and the cone tilts clockwise at opening phi
@@ -23,14 +23,14 @@ import numpy as np
 import pytest
 from scipy.optimize import nnls
 
-from plancc.friction import friction_roll_state, mu_crit
-from plancc.geometry import rotation
-from plancc.partfile import load_part
-from plancc.rig import THESIS_RIG
+from plancc.mechanics.friction import friction_roll_state, mu_crit
+from plancc.model.geometry import rotation
+from plancc.formats.partfile import load_part
+from plancc.model.rig import THESIS_RIG
 from plancc.sim import Physics, simulate, tilt_samples
-from plancc.states import LEFT, RIGHT, State
-from plancc.tilting import Tilter
-from plancc.transitions import critical_openings, tilt_bands
+from plancc.model.states import LEFT, RIGHT, State
+from plancc.mechanics.tilting import Tilter
+from plancc.mechanics.transitions import critical_openings, tilt_bands
 
 ROOT = Path(__file__).resolve().parents[2]
 MU, OMEGA, START = 0.3, 0.1, 0.1

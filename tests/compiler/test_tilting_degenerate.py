@@ -15,11 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from plancc.partfile import load_part
-from plancc.regions import shadow_pieces
-from plancc.states import LEFT, State
-from plancc.tilting import Tilter
-from plancc.transitions import rest_states
+from plancc.formats.partfile import load_part
+from plancc.mechanics.regions import shadow_pieces
+from plancc.model.states import LEFT, State
+from plancc.mechanics.tilting import Tilter
+from plancc.mechanics.transitions import rest_states
 
 PARTS_DIR = Path(__file__).resolve().parents[2] / "parts"
 PARTS = ["house", "rectangle-3x2", "triangle", "pseudotriangle", "bracket-L", "hexagon-regular"]

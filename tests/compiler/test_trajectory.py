@@ -11,9 +11,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from plancc import trajectory as tr
-from plancc.planfile import Plan, Step, decode_plan, quantise_plan
-from plancc.states import State
+from plancc.plan import trajectory as tr
+from plancc.formats.planfile import Plan, Step, decode_plan, quantise_plan
+from plancc.model.states import State
 
 ROOT = Path(__file__).resolve().parents[2]
 PI = math.pi

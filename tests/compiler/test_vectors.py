@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from plancc.cli_plan import show_json
-from plancc.planfile import decode_plan, plan_id
-from plancc.trajectory import sample
+from plancc.cli.show import show_json
+from plancc.formats.planfile import decode_plan, plan_id
+from plancc.plan.trajectory import sample
 
 ROOT = Path(__file__).resolve().parents[2]
 VEC = ROOT / "tests/vectors"

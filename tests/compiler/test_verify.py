@@ -16,24 +16,24 @@ import jsonschema
 import numpy as np
 import pytest
 
-from plancc import cli_verify
-from plancc import trajectory as tr
-from plancc import verify as vf
-from plancc.cli import _Parser
-from plancc.cli_verify import add_verify_parser
+from plancc.cli import verify as cli_verify
+from plancc.plan import trajectory as tr
+from plancc.verify import core as vf
+from plancc.cli.main import _Parser
+from plancc.cli.verify import add_verify_parser
 from plancc.errors import EXIT_BAD_INPUT, EXIT_INTERNAL
-from plancc.explain import check_fingerprint, plan_analysis, propagate, start_set
-from plancc.partfile import load_part
-from plancc.planfile import read_plan
-from plancc.rig import THESIS_RIG
+from plancc.plan.replay import check_fingerprint, plan_analysis, propagate, start_set
+from plancc.formats.partfile import load_part
+from plancc.formats.planfile import read_plan
+from plancc.model.rig import THESIS_RIG
 from plancc.sim import Physics
-from plancc.states import LEFT, RIGHT, State
-from plancc.transitions import rest_states
+from plancc.model.states import LEFT, RIGHT, State
+from plancc.mechanics.transitions import rest_states
 
 ROOT = Path(__file__).resolve().parents[2]
 PARTS = ROOT / "parts"
 VECTORS = ROOT / "tests" / "vectors"
-SCHEMA = json.loads((ROOT / "compiler" / "plancc" / "schemas" / "verify-report.schema.json").read_text())
+SCHEMA = json.loads((ROOT / "compiler" / "plancc" / "formats" / "schemas" / "verify-report.schema.json").read_text())
 
 CASES = {  # vector -> part
     "house-known-a-to-e": "house",
@@ -377,7 +377,7 @@ def test_expected_states_are_the_start_sets(setups):
 def test_settle_step_expects_no_rest_state(setups):
     """The settle at the loading V (a homing plan's leading MOVE) is unmodelled:
     a part lying in the V against both palms there is no divergence."""
-    from plancc.explain import UNMODELLED
+    from plancc.plan.replay import UNMODELLED
 
     _part, _rig, plan, su = setups["rectangle-homing-settle"]
     assert plan.start is None and plan.steps[0].kind == "MOVE" and plan.steps[1].kind != "MOVE"
@@ -404,8 +404,8 @@ def test_a_calibrated_plans_tilt_is_judged_after_its_release():
     the tilt's own end (the part may still lean against the upper palm) is
     unmodelled, the release expects the tilt's outcome. A squeeze that opens
     the cone after a tilt in a geometric plan is judged as before."""
-    from plancc.explain import UNMODELLED
-    from plancc.planfile import Plan, Step
+    from plancc.plan.replay import UNMODELLED
+    from plancc.formats.planfile import Plan, Step
 
     a, b = State(0, LEFT), State(1, RIGHT)
     bm = lambda p: (math.pi - p) / 2  # noqa: E731  (beta_max)
@@ -520,7 +520,7 @@ def test_first_divergence():
     assert vf.first_divergence((a, c, a), exp) is None
     assert vf.first_divergence((c, c, a), exp) == 0
     assert vf.first_divergence((b, "moving", a), exp) == 1
-    from plancc.explain import UNMODELLED
+    from plancc.plan.replay import UNMODELLED
     assert vf.first_divergence((c, b, a), [frozenset([UNMODELLED]), frozenset([b]), exp[2]]) is None
 
 
@@ -556,7 +556,7 @@ def fake_backend(monkeypatch, setups):
 
 
 def run(capsys, *argv):
-    from plancc.cli import main
+    from plancc.cli.main import main
     code = main(["verify", *[str(a) for a in argv]])
     out, err = capsys.readouterr()
     return code, out, err
@@ -628,7 +628,7 @@ def test_cli_text_report_by_start(capsys, fake_backend):
 def test_cli_progress_on_a_terminal(monkeypatch, capsys, fake_backend):
     tty = Tty()
     monkeypatch.setattr("sys.stderr", tty)
-    from plancc.cli import main
+    from plancc.cli.main import main
     assert main(["verify", *map(str, args_for("house-known-a-to-e")), "--trials", "5", "--jobs", "1",
                  "--json"]) == 0
     out, _ = capsys.readouterr()

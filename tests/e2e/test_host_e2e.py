@@ -21,11 +21,12 @@ import pytest
 import planbin
 from e2e_support import ROOT, Console, HostDevice
 
-flash = pytest.importorskip("plancc.flash")
+flash = pytest.importorskip("plancc.device.flash")
 from plancc.errors import DeviceError, PlanccError  # noqa: E402
 
 try:
-    from plancc import planfile, trajectory
+    from plancc.formats import planfile
+    from plancc.plan import trajectory
 except ImportError:  # the compiler's plan side is written concurrently
     planfile = trajectory = None
 
@@ -44,9 +45,9 @@ def need_plan_side():
 
 def sample_plan(omega_scale: float = 1.0) -> bytes:
     """The tests' own plan (every step kind, trapezoids, a triangle, a
-    zero-length step, dwells), encoded by plancc.planfile."""
+    zero-length step, dwells), encoded by plancc.formats.planfile."""
     need_plan_side()
-    from plancc.states import State
+    from plancc.model.states import State
 
     steps = [
         ("MOVE", 10472, 0, 500, 10), ("TILT_CW", 10472, -10472, 500, 25),
@@ -261,8 +262,8 @@ def test_plan_and_calibration_survive_a_power_cycle(device, console):
 # ------------------------------------------------------------- plancc flash
 
 def _cli(argv):
-    from plancc.cli import _Parser
-    from plancc.cli_flash import add_flash_parser
+    from plancc.cli.main import _Parser
+    from plancc.cli.flash import add_flash_parser
 
     p = _Parser(prog="plancc")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
@@ -505,7 +506,7 @@ def test_framing_matches_the_firmware():
 
 def test_own_model_agrees_with_plancc_trajectory():
     """tests/e2e/planbin.py (this folder's reading of the doc) and
-    plancc.trajectory agree: two independent implementations of the profile."""
+    plancc.plan.trajectory agree: two independent implementations of the profile."""
     data = sample_plan()
     ref = reference_rows(data, 50)
     own = planbin.trajectory(data, 50)

@@ -18,13 +18,14 @@ import uno_support
 from e2e_support import ROOT, Console
 from uno_support import PIN_LEFT, PIN_RIGHT, UnoDevice
 
-flash = pytest.importorskip("plancc.flash")
+flash = pytest.importorskip("plancc.device.flash")
 from plancc.errors import DeviceError  # noqa: E402
 from test_host_e2e import (TEST_CAL, NoisyLink, calibrate, need_plan_side, sample_plan,  # noqa: E402
                            vector_rows)
 
 try:
-    from plancc import planfile, trajectory
+    from plancc.formats import planfile
+    from plancc.plan import trajectory
 except ImportError:
     planfile = trajectory = None
 

@@ -21,9 +21,9 @@ import time
 
 import numpy as np
 
-from plancc.analysis import analysis_json, analyze
-from plancc.geometry import part_geometry
-from plancc.rig import THESIS_RIG
+from plancc.mechanics.analysis import analysis_json, analyze
+from plancc.model.geometry import part_geometry
+from plancc.model.rig import THESIS_RIG
 
 
 def polygon(n):

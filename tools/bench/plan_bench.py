@@ -10,10 +10,10 @@ import argparse
 import time
 from pathlib import Path
 
-from plancc.partfile import load_part
-from plancc.planfile import encode_plan
-from plancc.planner import Planner, PlanOptions
-from plancc.rig import THESIS_RIG
+from plancc.formats.partfile import load_part
+from plancc.formats.planfile import encode_plan
+from plancc.planning.planner import Planner, PlanOptions
+from plancc.model.rig import THESIS_RIG
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -19,10 +19,10 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from plancc.partfile import load_part
-from plancc.rig import THESIS_RIG
+from plancc.formats.partfile import load_part
+from plancc.model.rig import THESIS_RIG
 from plancc.sim import Physics, simulate, tilt_samples
-from plancc.states import LEFT, State
+from plancc.model.states import LEFT, State
 
 ROOT = Path(__file__).resolve().parents[2]
 PHIS = (40, 60, 80, 100, 120)

@@ -21,8 +21,8 @@ import numpy as np
 from plancc.draw.common import new_figure, palm_direction, place
 from plancc.draw.common import CG_COLOR, PALM_COLOR, PART_EDGE, PART_FACE
 from plancc.errors import ArgumentError
-from plancc.geometry import PartGeometry
-from plancc.rig import Rig
+from plancc.model.geometry import PartGeometry
+from plancc.model.rig import Rig
 
 TRACE_COLUMNS = ("t", "psi_left", "psi_right", "x", "y", "theta")
 MAX_FRAMES = 20_000

@@ -19,8 +19,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from plancc.errors import ArgumentError
-from plancc.geometry import PartGeometry, rotation
-from plancc.states import LEFT, State
+from plancc.model.geometry import PartGeometry, rotation
+from plancc.model.states import LEFT, State
 
 # output file extension -> matplotlib format
 FORMATS = {".svg": "svg", ".png": "png"}

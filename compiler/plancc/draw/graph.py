@@ -3,7 +3,7 @@ thesis' Figure 3.8 (docs/pictures.md).
 
 Nodes are the rest states (left-palm states in the left column, right-palm
 states in the right one, in edge order: a deterministic layout); an arc
-u -> v for every tilt that may take u to v (plancc.graph.transition_graph),
+u -> v for every tilt that may take u to v (plancc.mechanics.graph.transition_graph),
 labelled with its direction and phi intervals in degrees. A solid arc is
 certain for some of its intervals (the friction rule gives one outcome); a
 dashed arc is only possible (an arrival that may roll on, or an outcome the
@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from plancc.analysis import Analysis
+from plancc.mechanics.analysis import Analysis
 from plancc.draw.common import new_figure
-from plancc.states import LEFT
+from plancc.model.states import LEFT
 
 LEFT_COLOR = "#c6dbef"
 RIGHT_COLOR = "#fdd0a2"

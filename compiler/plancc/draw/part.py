@@ -2,7 +2,7 @@
 
 The outline of the part file, its convex hull with every hull edge labelled
 by name (stable edges drawn solid, unstable ones dashed, after
-plancc.stability), the hull vertex indices v_k, the CG and, on each stable
+plancc.mechanics.stability), the hull vertex indices v_k, the CG and, on each stable
 edge, the CG's perpendicular foot.
 """
 
@@ -14,8 +14,8 @@ from typing import NamedTuple
 import numpy as np
 
 from plancc.draw.common import CG_COLOR, PART_EDGE, PART_FACE, new_figure
-from plancc.geometry import PartGeometry
-from plancc.stability import edge_support, roll_targets
+from plancc.model.geometry import PartGeometry
+from plancc.mechanics.stability import edge_support, roll_targets
 
 STABLE_COLOR = "#2ca02c"
 UNSTABLE_COLOR = "#d62728"

@@ -2,8 +2,8 @@
 3.9 and 5.1 (docs/pictures.md).
 
 One panel for the loading pose and one for the end of every step: the palms
-at (psi_L, psi_R) = plancc.trajectory.palm_angles(phi, beta) and the part in
-the state(s) the plan's model expects there (plancc.explain.expected_states,
+at (psi_L, psi_R) = plancc.plan.trajectory.palm_angles(phi, beta) and the part in
+the state(s) the plan's model expects there (plancc.plan.replay.expected_states,
 the replay `plancc show --part` prints). How the expected set is drawn:
 
 - one state: the part, solid, resting on its edge on its palm;
@@ -24,12 +24,12 @@ import math
 from typing import NamedTuple
 
 from plancc.draw.common import display_length, draw_palms, draw_part, new_figure, rest_pose
-from plancc.explain import expected_states
-from plancc.geometry import PartGeometry
-from plancc.planfile import Plan
-from plancc.rig import Rig
-from plancc.trajectory import palm_angles
-from plancc.transitions import rest_states
+from plancc.plan.replay import expected_states
+from plancc.model.geometry import PartGeometry
+from plancc.formats.planfile import Plan
+from plancc.model.rig import Rig
+from plancc.plan.trajectory import palm_angles
+from plancc.mechanics.transitions import rest_states
 
 MAX_DRAWN = 3        # at most this many expected states are drawn in one panel
 COLUMNS = 5          # panels per row of the strip

@@ -3,11 +3,11 @@
 
 One small plot per rest state (left-palm states in the top row, right-palm
 states below): its shadow {(phi, beta): beta_lo(phi) <= beta <= beta_hi(phi)}
-(plancc.regions.beta_interval), cut into its vertex-equivalent pieces
+(plancc.mechanics.regions.beta_interval), cut into its vertex-equivalent pieces
 (shadow_pieces, Theorem 6; each piece is labelled with the hull vertex that
 touches the other palm), inside the triangle |beta| <= (pi - phi)/2 of the
 cones that hold a part at all; openings below the rig's tilt range are
-greyed. With a plan, its (phi, beta) path (plancc.trajectory.waypoints) is
+greyed. With a plan, its (phi, beta) path (plancc.plan.trajectory.waypoints) is
 drawn on every plot, waypoints numbered (0 = loading pose); a waypoint is
 filled where the plan's model expects the part possibly in that plot's
 state.
@@ -21,9 +21,9 @@ from typing import NamedTuple
 import numpy as np
 
 from plancc.draw.common import new_figure
-from plancc.geometry import PartGeometry
-from plancc.regions import ShadowCache, shadow_pieces
-from plancc.states import LEFT
+from plancc.model.geometry import PartGeometry
+from plancc.mechanics.regions import ShadowCache, shadow_pieces
+from plancc.model.states import LEFT
 
 PIECE_COLORS = ("#6baed6", "#9ecae1", "#4292c6", "#c6dbef")
 MAX_DBETA = math.radians(0.5)  # refine the sampling where beta moves more than this per sample
@@ -104,7 +104,7 @@ def _polygon(state, vertex: int, run) -> ShadowPolygon:
 def shadows_figure(geom: PartGeometry, states, tilt_phi_lo: float, title: str = "",
                    waypoints=None, expected=None):
     """The figure of `plancc draw shadows`. `waypoints`: rows (phi, beta) of a
-    plan (plancc.trajectory.waypoints) or None; `expected`: per waypoint the
+    plan (plancc.plan.trajectory.waypoints) or None; `expected`: per waypoint the
     set of states the plan's model expects there (or None)."""
     from matplotlib.patches import Polygon
 

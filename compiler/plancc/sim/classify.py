@@ -26,9 +26,9 @@ import math
 
 import numpy as np
 
-from plancc.geometry import PartGeometry, rotation
-from plancc.rig import Rig
-from plancc.states import LEFT, PALMS, State
+from plancc.model.geometry import PartGeometry, rotation
+from plancc.model.rig import Rig
+from plancc.model.states import LEFT, PALMS, State
 from plancc.sim.world import PALM_THICKNESS, inward_normal_angle
 
 REST_V = 1e-3

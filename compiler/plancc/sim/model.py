@@ -8,7 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from plancc.states import State
+from plancc.model.states import State
 
 OUTCOME_KINDS = ("rest", "fell_off", "jammed", "moving")
 
@@ -42,7 +42,7 @@ class Physics:
 class Outcome(NamedTuple):
     """Result of one trial.
 
-    kind: one of OUTCOME_KINDS. state: plancc.states.State for "rest", else
+    kind: one of OUTCOME_KINDS. state: plancc.model.states.State for "rest", else
     None. t_end: simulated seconds. trace (record=True): rows (t, psi_left,
     psi_right, x, y, theta) with the ACTUAL palm angles (commanded +
     calib_error), (x, y) the part's CG in the world frame and theta its

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from plancc.geometry import PartGeometry, outward_normal_angles, rotation
-from plancc.rig import Rig
-from plancc.states import LEFT, State, other_palm
+from plancc.model.geometry import PartGeometry, outward_normal_angles, rotation
+from plancc.model.rig import Rig
+from plancc.model.states import LEFT, State, other_palm
 from plancc.sim.world import inward_normal_angle
 
 # Clearance kept between the part and the hinge end / free end / other palm,

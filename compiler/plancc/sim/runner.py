@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from plancc.geometry import PartGeometry
-from plancc.rig import Rig
-from plancc.states import LEFT, State
+from plancc.model.geometry import PartGeometry
+from plancc.model.rig import Rig
+from plancc.model.states import LEFT, State
 from plancc.sim.classify import REST_HOLD, RestMeter, fell_off, rest_state
 from plancc.sim.model import Outcome, Physics
 from plancc.sim.placement import start_pose
@@ -36,7 +36,7 @@ def palm_schedule(samples: np.ndarray, physics: Physics) -> tuple[np.ndarray, np
 def simulate(geom: PartGeometry, rig: Rig, samples: np.ndarray, start: State,
              physics: Physics, *, record: bool = False, record_every: float = 0.02) -> Outcome:
     """Run one trial. `samples`: the commanded trajectory as rows (t, phi,
-    beta, psi_left, psi_right), exactly what plancc.trajectory.sample(plan,
+    beta, psi_left, psi_right), exactly what plancc.plan.trajectory.sample(plan,
     rate_hz) returns; the palms follow it, linearly interpolated between
     rows, with matching angular velocities. At t = 0 the part rests on edge
     start.edge on palm start.palm at the pose of the first row, at

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
-from plancc.planfile import Plan, Step
-from plancc.rig import Rig
-from plancc.states import CCW, CW, State
-from plancc.trajectory import sample
+from plancc.formats.planfile import Plan, Step
+from plancc.model.rig import Rig
+from plancc.model.states import CCW, CW, State
+from plancc.plan.trajectory import sample
 
 
 def tilt_samples(rig: Rig, phi: float, direction: str, omega: float = 0.5, accel: float = 1.0,
@@ -17,7 +17,7 @@ def tilt_samples(rig: Rig, phi: float, direction: str, omega: float = 0.5, accel
     """Rows (t, phi, beta, psi_left, psi_right) for one pure tilt at opening
     phi from one palm level to the other ("cw": left palm level -> right palm
     level, beta from +(pi-phi)/2 to -(pi-phi)/2; "ccw": the reverse),
-    trapezoidal profile of the faster palm (plancc.trajectory, the firmware's
+    trapezoidal profile of the faster palm (plancc.plan.trajectory, the firmware's
     profile), then `dwell` s standing still. `rig` is accepted for the
     interface (the tilt does not depend on it)."""
     if direction not in (CW, CCW):

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from plancc.geometry import PartGeometry, outward_normal_angles
-from plancc.rig import Rig
-from plancc.states import LEFT, RIGHT
+from plancc.model.geometry import PartGeometry, outward_normal_angles
+from plancc.model.rig import Rig
+from plancc.model.states import LEFT, RIGHT
 from plancc.sim.model import Physics
 
 # Palm box thickness as a fraction of palm_length (the palm's material below

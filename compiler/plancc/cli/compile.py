@@ -1,0 +1,305 @@
+"""`plancc PART.json -o plan.bin` (also `plancc compile ...`): compile a plan
+(docs/cli.md, docs/planning.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from plancc.errors import ArgumentError, PlanccError
+
+EXIT_UNREACHABLE = 3
+DEFAULT_SETTLE = 2.0  # s at the loading pose before a calibrated homing plan's first motion
+
+
+class UnreachableGoal(PlanccError):
+    """No plan reaches the goal; the message says why. Exit code 3."""
+
+    exit_code = EXIT_UNREACHABLE
+
+
+def nonnegative_number(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(x) or x < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0: {text!r}")
+    return x
+
+
+def add_calibration_options(c) -> None:
+    """The options of the calibrated model (docs/calibration.md)."""
+    from plancc.cli.verify import _int_type, _range_type
+
+    g = c.add_argument_group("calibrated model (docs/calibration.md)")
+    g.add_argument("--mu-range", type=_range_type(), default=None, metavar="LO..HI",
+                   help="friction the machine may have (default: tan(calib error) rounded up "
+                        "to 0.05 .. mu_max, e.g. 0.1..0.2)")
+    g.add_argument("--restitution-range", type=_range_type(1.0), default=(0.0, 0.3), metavar="LO..HI",
+                   help="restitution the machine may have (default: 0..0.3)")
+    g.add_argument("--calib-error", type=nonnegative_number, default=5.0, metavar="DEG",
+                   help="each servo's constant angle error, up to +-DEG (default: 5)")
+    g.add_argument("--calib-trials", type=_int_type(1, 100000, "--calib-trials"), default=None, metavar="N",
+                   help="simulated tilts per sampled opening (default: 12)")
+    g.add_argument("--calib-step", type=nonnegative_number, default=None, metavar="DEG",
+                   help="finest spacing of the sampled openings (default: 1)")
+    g.add_argument("--calib-coarse", type=nonnegative_number, default=None, metavar="DEG",
+                   help="first grid of openings, refined near changes (default: 4)")
+    g.add_argument("--calib-slow", type=nonnegative_number, default=0.0, metavar="RAD_S",
+                   help="also calibrate the tilt at this slower palm speed where the calibration speed "
+                        "(0.5 rad/s) is not certain, and let the plan use it there (default: 0, off; "
+                        "its second pass takes half to once as long as the first, docs/calibration.md)")
+    g.add_argument("--calib-seed", type=int, default=0, metavar="S", help="seed of the calibration trials")
+    g.add_argument("--jobs", type=_int_type(1, 1024, "--jobs"), default=None, metavar="J",
+                   help="processes for the calibration (default: one per core)")
+    g.add_argument("--no-cache", action="store_true",
+                   help="rebuild the calibration even if a cached one fits (and do not store it)")
+
+
+def default_mu_floor(calib_error_deg: float, mu_max: float) -> float:
+    """The default lowest friction of the calibration: tan of the servo error
+    rounded up to 0.05 (below it a part slides off a palm that should be level,
+    whatever the plan does; docs/calibration.md "Limits"), at least 0.02 (a
+    frictionless part never comes to rest), at most mu_max."""
+    t = math.tan(math.radians(calib_error_deg))
+    return min(mu_max, max(0.02, math.ceil(t / 0.05 - 1e-9) * 0.05))
+
+
+def uncertainty_of(args, mu_max: float):
+    """The calibration's Uncertainty from the command line."""
+    from dataclasses import replace
+
+    from plancc.calibration.core import Uncertainty
+
+    u = Uncertainty(mu=args.mu_range or (default_mu_floor(args.calib_error, mu_max), mu_max),
+                    restitution=args.restitution_range, calib_error_deg=args.calib_error,
+                    seed=args.calib_seed, slow_omega=args.calib_slow)
+    if args.calib_trials is not None:
+        u = replace(u, trials=args.calib_trials)
+    if args.calib_step is not None:
+        u = replace(u, fine_deg=args.calib_step)
+    if args.calib_coarse is not None:
+        u = replace(u, coarse_deg=args.calib_coarse)
+    elif u.coarse_deg < u.fine_deg:
+        u = replace(u, coarse_deg=u.fine_deg)
+    why = u.problem()
+    if why:
+        raise ArgumentError("plancc", "calibration options", why)
+    return u
+
+
+def add_compile_parser(sub) -> argparse.ArgumentParser:
+    c = sub.add_parser("compile", help="compile a plan (also: plancc PART.json -o plan.bin)",
+                       description="Compile a plan that takes the part to its goal state.")
+    c.add_argument("part", metavar="PART.json")
+    c.add_argument("-o", "--output", metavar="PLAN.bin", default=None, help="write the plan here")
+    c.add_argument("--goal", metavar="EDGE:PALM", default=None,
+                   help="goal state (default: the part's goal, else the reachable state with the deepest well)")
+    c.add_argument("--start", metavar="EDGE:PALM|unknown", default="unknown",
+                   help="start state, or 'unknown' (any rest state, as after a drop; the default)")
+    c.add_argument("--mu-max", type=nonnegative_number, default=None, help="friction bound (default: the part's, else 0.2)")
+    c.add_argument("--restitution", type=nonnegative_number, default=None,
+                   help="coefficient of restitution for the speed limits (default: the part's, else 0.1)")
+    c.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
+    c.add_argument("--model", choices=("calibrated", "robust", "thesis"), default="calibrated",
+                   help="'calibrated' (default): transitions measured in the simulated rig; "
+                        "'robust': the quasistatic geometric model with safety margins; "
+                        "'thesis': the thesis' purely geometric model")
+    c.add_argument("--settle", type=nonnegative_number, default=None, metavar="S",
+                   help="homing plans: hold the loading pose S seconds before the first motion, for the "
+                        f"dropped part to slide down to the hinge (default: {DEFAULT_SETTLE:g} with the "
+                        "calibrated model, else 0)")
+    c.add_argument("--modulo-symmetry", action="store_true",
+                   help="for a symmetric part, accept any state that looks the same as the goal")
+    c.add_argument("--all-goals", action="store_true", help="plan for every goal and report each")
+    c.add_argument("--report", metavar="REPORT.json", default=None, help="with --all-goals: write the JSON report here")
+    c.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_calibration_options(c)
+    c.set_defaults(run=run_compile)
+    return c
+
+
+def _planner(args):
+    from dataclasses import replace
+
+    from plancc.cli.main import _load_inputs
+    from plancc.planning.planner import Planner, PlanOptions
+
+    part, rig, mu_max = _load_inputs(args)
+    _check_states(args, part)   # before a calibration of minutes, not after
+    e = args.restitution
+    if e is None:
+        e = part.restitution if part.restitution is not None else 0.1
+    if e > 1:
+        raise ArgumentError("plancc", "--restitution", f"must lie in [0, 1]: {e}")
+    opts = PlanOptions.thesis() if args.model == "thesis" else PlanOptions(model=args.model)
+    settle = args.settle if args.settle is not None else (DEFAULT_SETTLE if args.model == "calibrated" else 0.0)
+    opts = replace(opts, modulo_symmetry=args.modulo_symmetry, settle=settle)
+    if args.model != "calibrated":
+        return part, Planner(part.geometry, rig, mu_max, e, opts)
+    from plancc.calibration.core import cache_path, cached_table, stderr_progress
+
+    from plancc.mechanics.transitions import rest_states
+
+    unc = uncertainty_of(args, mu_max)
+    rests = rest_states(part.geometry)
+    table, _ = cached_table(part.geometry, rig, rests, unc, jobs=args.jobs,
+                            progress=stderr_progress(f"{part.name}: calibrating"),
+                            use_cache=not args.no_cache)
+    planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)
+    if not args.no_cache:
+        planner.calibration_file = cache_path(part.geometry, rig, rests, unc)
+    return part, planner
+
+
+def _check_states(args, part) -> None:
+    """ArgumentError when --goal or --start names no rest state of the part."""
+    from plancc.mechanics.transitions import rest_states
+
+    if getattr(args, "goal", None) is not None:
+        _state(part, args.goal, "--goal")
+    start = getattr(args, "start", "unknown")
+    if start != "unknown" and _state(part, start, "--start") not in rest_states(part.geometry):
+        raise ArgumentError("plancc", "--start", f"{start} is not a rest state of the part")
+
+
+def _state(part, text, what):
+    from plancc.formats.partfile import parse_state
+
+    return parse_state(part.geometry, text, "plancc", what, error=ArgumentError)
+
+
+def result_json(part, planner, res) -> dict:
+    from plancc.formats.planfile import encode_plan, plan_id
+
+    names = part.geometry.edge_names
+    d = {
+        "goal": res.goal.as_json(names),
+        "goal_set": [s.as_json(names) for s in sorted(res.goal_set)],
+        "start": "unknown" if len(res.start) > 1 else next(iter(res.start)).as_json(names),
+        "reachable": res.reachable,
+    }
+    if getattr(planner, "calibration_file", None):
+        d["calibration_file"] = planner.calibration_file
+    if not res.reachable:
+        d["reason"] = res.reason
+        return d
+    data = encode_plan(res.plan)
+    d.update({
+        "motions": len(res.steps),
+        "plan_steps": len(res.plan.steps),
+        "plan_bytes": len(data),
+        "plan_id": f"0x{plan_id(data):08X}",
+        "cycle_time_s": round(res.cycle_time, 3),
+        "margin_min_deg": round(res.margin_min_deg, 2),
+        "steps": [{
+            "direction": s.window.direction,
+            "phi": round(s.window.phi, 6),
+            "phi_interval": [round(s.window.phi_lo, 6), round(s.window.phi_hi, 6)],
+            "margin_deg": round(s.window.margin_deg, 2),
+            "omega": round(s.omega, 4),
+            "omega_impact": None if math.isinf(s.omega_impact) else round(s.omega_impact, 4),
+            "omega_centrifugal": round(s.omega_centrifugal, 4),
+            "before": [x.as_json(names) for x in sorted(s.before)],
+            "after": [x.as_json(names) for x in sorted(s.after)],
+            **calibrated_outcomes(planner, s, names),
+        } for s in res.steps],
+    })
+    return d
+
+
+def calibrated_outcomes(planner, step, names) -> dict:
+    """With the calibrated model: per moving state, the outcome shares seen in
+    the calibration at the step's opening and speed (outcome: 'EDGE:PALM' by
+    name or a failure kind), and that speed (rad/s)."""
+    table = planner.calibration
+    if table is None:
+        return {}
+    from plancc.calibration.core import outcome_label
+    from plancc.planning.search import start_palm
+
+    w = step.window
+    out = {}
+    for s in sorted(step.before):
+        if s.palm != start_palm(w.direction):
+            continue
+        freqs = table.outcome_frequencies(s, w.direction, w.phi, slow=w.omega is not None)
+        out[s.label(names)] = {outcome_label(k, names): round(v, 4) for k, v in freqs.items()}
+    return {"calibrated_outcomes": out,
+            "calibrated_speed": w.omega if w.omega is not None else table.uncertainty.omega}
+
+
+def _summary_line(part, res) -> str:
+    names = part.geometry.edge_names
+    if not res.reachable:
+        return f"{res.goal.label(names):<12} no plan: {res.reason}"
+    return (f"{res.goal.label(names):<12} {len(res.steps):>2} motions, {len(res.plan.steps):>2} steps, "
+            f"cycle {res.cycle_time:6.1f} s, min margin {res.margin_min_deg:5.1f} deg")
+
+
+def run_compile(args) -> int:
+    from plancc.formats.planfile import encode_plan, plan_id
+    from plancc.planning.planner import deepest_well
+
+    part, planner = _planner(args)
+    names = part.geometry.edge_names
+    start = None if args.start == "unknown" else _state(part, args.start, "--start")  # checked by _planner
+
+    if args.all_goals:
+        results = [planner.plan(g, start) for g in planner.rests]
+        doc = {"part": part.name, "model": args.model, "mu_max": planner.mu_max,
+               "restitution": planner.e, "goals": [result_json(part, planner, r) for r in results],
+               "reachable": sum(r.reachable for r in results), "total": len(results)}
+        if args.report:
+            try:
+                with open(args.report, "w", encoding="utf-8") as f:
+                    json.dump(doc, f, indent=1)
+                    f.write("\n")
+            except OSError as e:
+                raise ArgumentError(args.report, "", f"cannot write: {e.strerror}") from None
+        if args.json:
+            print(json.dumps(doc, indent=1))
+        else:
+            print(f"{part.name}: plans for {doc['reachable']} of {doc['total']} goals "
+                  f"(model {args.model}, mu_max {planner.mu_max:g}, e {planner.e:g})")
+            for r in results:
+                print("  " + _summary_line(part, r))
+        return 0
+
+    if args.goal is not None:
+        goal = _state(part, args.goal, "--goal")
+        res = planner.plan(goal, start)
+    elif part.goal is not None:
+        goal = _state(part, part.goal, "goal")
+        res = planner.plan(goal, start)
+    else:
+        # the reachable rest state with the deepest potential well
+        ranked = sorted(planner.rests, key=lambda s: s != deepest_well(part.geometry, planner.rests))
+        res = None
+        for g in ranked:
+            res = planner.plan(g, start)
+            if res.reachable:
+                break
+        if res is None or not res.reachable:
+            raise UnreachableGoal(f"{part.source}: no goal of the part can be reached "
+                                  f"(e.g. {ranked[0].label(names)}: {res.reason if res else 'no rest state'})")
+    if not res.reachable:
+        raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}")
+    data = encode_plan(res.plan)
+    if args.output:
+        try:
+            with open(args.output, "wb") as f:
+                f.write(data)
+        except OSError as e:
+            raise ArgumentError(args.output, "", f"cannot write: {e.strerror}") from None
+    if args.json:
+        print(json.dumps(result_json(part, planner, res), indent=1))
+    else:
+        where = f" -> {args.output}" if args.output else " (not written: no -o)"
+        print(f"{part.name}: {_summary_line(part, res).strip()}; {len(data)} bytes, "
+              f"id 0x{plan_id(data):08X}{where}")
+    return 0
+
