@@ -18,24 +18,19 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "compiler"))
-
-from plancc.calibration import core as cal  # noqa: E402
-from plancc.cli.compile import _planner, _state, add_compile_parser  # noqa: E402
-from plancc.errors import PlanccError  # noqa: E402
-from plancc.planning.search import start_palm  # noqa: E402
-from plancc.sim import simulate  # noqa: E402
+from plancc import api
+from plancc.calibration.build import run_cells
+from plancc.calibration.trials import FAILURES, outcome_label
+from plancc.cli.compile import add_compile_parser, planner_of
+from plancc.errors import PlanccError
+from plancc.planning.search import start_palm
 
 
 def show(counts: dict, names) -> str:
-    return ", ".join(f"{cal.outcome_label(k, names)} {v}"
+    return ", ".join(f"{outcome_label(k, names)} {v}"
                      for k, v in sorted(counts.items(), key=lambda kv: -kv[1]))
 
 
@@ -53,8 +48,8 @@ def main() -> int:
     compile_args = add_compile_parser(sub).parse_args([args.part, "--goal", args.goal] + rest)
     try:
         # the plan `plancc compile` makes, on its calibration table
-        part, planner = _planner(compile_args)
-        goal = _state(part, args.goal, "--goal")
+        part, planner = planner_of(compile_args)
+        goal = api.parse_state(part, args.goal, "--goal")
     except PlanccError as exc:
         print(f"check_steps: {exc}", file=sys.stderr)
         return 2
@@ -75,17 +70,15 @@ def main() -> int:
         j = table.index(w.phi)
         for s in sorted(st.before):
             if s.palm == start_palm(w.direction):
-                tasks.append((s, w.direction, j, table.phi(j)))
+                tasks.append((s, w.direction, j, table.phi(j), False))
                 where.append((k, w, s, j))
-    with ProcessPoolExecutor(compile_args.jobs or os.cpu_count() or 1, initializer=cal._init_worker,
-                             initargs=(geom, rig, check, simulate)) as pool:
-        results = list(pool.map(cal._run_cell, tasks, chunksize=1))
+    results = run_cells(geom, rig, check, tasks, jobs=compile_args.jobs)
     bad = 0
     print(f"{part.name} to {goal.label(names)}: {len(res.steps)} tilts; check: {args.trials} trials "
           f"per moving state at the chosen opening (seed {args.seed}; the table: {unc.trials}, seed {unc.seed})")
-    for (k, w, s, j), (_, _, _, counts) in zip(where, results):
+    for (k, w, s, j), (_, _, _, _, counts) in zip(where, results):
         c = table.cell_at(s, w.direction, j)
-        ok = len(counts) == 1 and next(iter(counts)) not in cal.FAILURES
+        ok = len(counts) == 1 and next(iter(counts)) not in FAILURES
         bad += not ok
         print(f"  tilt {k:2d} {w.direction:3s} phi {math.degrees(w.phi):6.2f} margin {w.margin_deg:4.1f}  "
               f"{s.label(names):8s} table: {show(c.counts, names):28s} check: {show(counts, names)}"

@@ -24,9 +24,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "e2e"))
-
-from e2e_support import HOST, Console, HostDevice, build_host  # noqa: E402
+from plancc.device.host import HOST, Console, HostDevice, build_host  # noqa: E402
 
 from plancc.formats.planfile import read_plan  # noqa: E402
 from plancc.plan.trajectory import sample  # noqa: E402

@@ -21,9 +21,8 @@ from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "compiler"))
 
-from plancc.cli.show import show_json  # noqa: E402
+from plancc.plan.describe import show_json  # noqa: E402
 from plancc.formats.partfile import load_part, parse_state  # noqa: E402
 from plancc.formats.planfile import encode_plan, plan_id  # noqa: E402
 from plancc.planning.planner import Planner, PlanOptions  # noqa: E402

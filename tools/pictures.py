@@ -17,12 +17,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "compiler"))
 
 
 from plancc.cli.main import main as plancc  # noqa: E402

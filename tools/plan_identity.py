@@ -40,7 +40,7 @@ QUICK = ["--calib-trials", "3", "--calib-coarse", "8", "--calib-step", "4"]
 
 
 def _plancc(argv: list[str]) -> tuple[int, str]:
-    from plancc.cli.main import main
+    from plancc.cli import main
 
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
@@ -86,8 +86,8 @@ def write(out: Path, parts: list[Path], default_cache: str | None, default_parts
             for g in doc["goals"]:
                 if not g["reachable"]:
                     continue
-                goal = g["goal"]
-                f = d / (goal.replace(":", "-") + ".bin")
+                goal = f"{g['goal']['name']}:{g['goal']['palm']}"
+                f = d / f"{g['goal']['name']}-{g['goal']['palm']}.bin"
                 rc, _ = _plancc(["compile", str(part), "--goal", goal, "-o", str(f), *extra])
                 if rc != 0:
                     print(f"plan_identity: {part.name} {tag} {goal}: plancc exited {rc}", file=sys.stderr)

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Measure every plan of every example part in the simulated rig and write
-the tables of docs/results.md (issue 6 item 6, issue 7 item 5).
+the tables of docs/results.md.
 
     .venv/bin/python tools/results.py [--models thesis,robust,calibrated]
         [--parts parts/house.json ...] [--trials 200] [--seed 1]
@@ -47,7 +47,6 @@ def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
 
 
 def symmetric(part: str) -> bool:
-    sys.path.insert(0, str(ROOT / "compiler"))
     from plancc.formats.partfile import load_part
     from plancc.model.symmetry import rotational_symmetries
 
@@ -116,8 +115,7 @@ def first_failure(run_doc: dict) -> str:
 def calibration_summary(path: str) -> dict:
     """The shares of a calibration table's sampled grid points
     (CalibrationTable.summary) and its number of simulations."""
-    sys.path.insert(0, str(ROOT / "compiler"))
-    from plancc.calibration.core import load_table
+    from plancc.calibration.table import load_table
 
     t = load_table(path)
     sm = t.summary()

@@ -32,10 +32,11 @@ from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "compiler"))
 
-from plancc.calibration.core import Uncertainty, cached_table, stderr_progress  # noqa: E402
-from plancc.cli.compile import DEFAULT_SETTLE, default_mu_floor  # noqa: E402
+from plancc.api import DEFAULT_SETTLE, default_mu_floor  # noqa: E402
+from plancc.calibration.cache import cached_table  # noqa: E402
+from plancc.calibration.uncertainty import Uncertainty  # noqa: E402
+from plancc.cli.progress import calibration_progress  # noqa: E402
 from plancc.formats.partfile import load_part  # noqa: E402
 from plancc.planning.planner import Planner, PlanOptions  # noqa: E402
 from plancc.model.rig import THESIS_RIG  # noqa: E402
@@ -61,18 +62,14 @@ def goals(part, rig, mu_max, e, table) -> tuple[int, list, int]:
 def control(part, rig, table, jobs) -> int:
     """Grid points of `table` left not certain by the calibration speed that
     another set of trials at that same speed (seed + 1) finds certain."""
-    from concurrent.futures import ProcessPoolExecutor
-
-    from plancc.calibration import core as cal
-    from plancc.sim import simulate
+    from plancc.calibration.build import run_cells, slow_tasks
+    from plancc.calibration.table import Cell
 
     unc = table.uncertainty
-    tasks = [(s, d, j, phi, False) for s, d, j, phi, _ in cal._slow_tasks(table)]
+    tasks = [(s, d, j, phi, False) for s, d, j, phi, _ in slow_tasks(table)]
     other = replace(unc, seed=unc.seed + 1)
-    with ProcessPoolExecutor(jobs or None, initializer=cal._init_worker,
-                             initargs=(part.geometry, rig, other, simulate)) as pool:
-        got = list(pool.map(cal._run_cell, tasks, chunksize=4))
-    return sum(cal.Cell(phi, counts).certain() for (_, _, _, phi, _), (*_, counts) in zip(tasks, got))
+    got = run_cells(part.geometry, rig, other, tasks, jobs=jobs)
+    return sum(Cell(phi, counts).certain() for (_, _, _, phi, _), (*_, counts) in zip(tasks, got))
 
 
 def plancc(*argv) -> subprocess.CompletedProcess:
@@ -129,9 +126,9 @@ def main() -> int:
         rests = rest_states(part.geometry)
         t0 = time.time()
         fast, _ = cached_table(part.geometry, rig, rests, unc, jobs=args.jobs,
-                               progress=stderr_progress(f"{part.name}: calibrating"))
+                               progress=calibration_progress(f"{part.name}: calibrating"))
         slow, _ = cached_table(part.geometry, rig, rests, replace(unc, slow_omega=args.slow), jobs=args.jobs,
-                               progress=stderr_progress(f"{part.name}: calibrating slower"))
+                               progress=calibration_progress(f"{part.name}: calibrating slower"))
         took = time.time() - t0
         sm = slow.slow_summary()
         ctl = f"| {control(part, rig, fast, args.jobs)} of {sm['points']} " if args.control else ""

@@ -4,9 +4,12 @@
 #   2. the firmware: unit tests (ctest), the AVR build check and the fuzzers
 #      for a bounded time (tools/test-firmware.sh; it installs the Debian
 #      toolchains it needs when run as root),
-#   3. pytest: the compiler tests and the end-to-end tests of the host build.
+#   3. the compiler's import contract (lint-imports: its layers only import
+#      downward, pyproject.toml),
+#   4. pytest: the compiler tests and the end-to-end tests of the host build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
 bash tools/test-firmware.sh
+.venv/bin/lint-imports
 .venv/bin/python -m pytest -q tests/compiler tests/e2e

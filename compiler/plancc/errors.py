@@ -5,6 +5,7 @@ the exit codes)."""
 EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
+EXIT_UNREACHABLE = 3  # plancc compile: no plan reaches the goal
 EXIT_DEVICE = 4  # plancc flash: the device is missing, silent, or refused the plan
 
 
@@ -45,6 +46,18 @@ class ArgumentError(InputError):
 
 class PlanError(InputError):
     """The plan file (plan.bin, docs/plan-format.md) is unreadable or invalid."""
+
+
+class UnreachableGoal(PlanccError):
+    """No plan reaches the goal; the message says why. Exit code 3."""
+
+    exit_code = EXIT_UNREACHABLE
+
+
+class MissingComponent(PlanccError):
+    """A module this installation lacks (matplotlib for the pictures). Exit code 1."""
+
+    exit_code = EXIT_INTERNAL
 
 
 class DeviceError(PlanccError):

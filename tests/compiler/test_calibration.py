@@ -16,7 +16,12 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-from plancc.calibration import core as cal
+from plancc.calibration.build import build_table, cell_signature
+from plancc.calibration.cache import cache_key, cached_table
+from plancc.calibration.motions import CalibratedAnalysis, calibrated_motions
+from plancc.calibration.table import CalibrationTable, Cell, FORMAT, load_table
+from plancc.calibration.trials import SAMPLE_RATE_HZ, cell_seed, outcome_label, release_phi, trial_physics, trial_plan
+from plancc.calibration.uncertainty import Uncertainty
 from plancc.formats.partfile import load_part
 from plancc.planning.planner import Planner, PlanOptions
 from plancc.model.rig import THESIS_RIG
@@ -70,10 +75,10 @@ def geometric_simulate(geom, rig, rows, start, physics, **kw):
     return FakeOutcome("rest", res.state)
 
 
-def small_unc(**kw) -> cal.Uncertainty:
+def small_unc(**kw) -> Uncertainty:
     base = dict(trials=6, coarse_deg=8.0, fine_deg=1.0, mu=(0.02, 0.2))
     base.update(kw)
-    return cal.Uncertainty(**base)
+    return Uncertainty(**base)
 
 
 REST = [State(0, LEFT), State(2, LEFT), State(1, RIGHT)]
@@ -81,42 +86,40 @@ REST = [State(0, LEFT), State(2, LEFT), State(1, RIGHT)]
 
 @pytest.fixture(scope="module")
 def table():
-    pytest.importorskip("plancc.sim")
-    return cal.build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=fake_simulate, jobs=1)
+    return build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=fake_simulate, jobs=1)
 
 
 def test_cell_action_certain_uncertain_failure():
     a, b = "1:right", "2:right"
-    assert cal.Cell(1.0, {a: 200}).action() == {State(1, RIGHT)}
-    assert cal.Cell(1.0, {a: 200}).certain()
+    assert Cell(1.0, {a: 200}).action() == {State(1, RIGHT)}
+    assert Cell(1.0, {a: 200}).certain()
     # 199 of 200 is 99.5 %: certain; 198 of 200 is not
-    assert cal.Cell(1.0, {a: 199, b: 1}).action() == {State(1, RIGHT)}
-    assert cal.Cell(1.0, {a: 198, b: 2}).action() == {State(1, RIGHT), State(2, RIGHT)}
-    assert not cal.Cell(1.0, {a: 198, b: 2}).certain()
-    assert cal.Cell(1.0, {a: 198, "jammed": 2}).action() is None
-    assert cal.Cell(1.0, {"fell_off": 5}).action() is None
+    assert Cell(1.0, {a: 199, b: 1}).action() == {State(1, RIGHT)}
+    assert Cell(1.0, {a: 198, b: 2}).action() == {State(1, RIGHT), State(2, RIGHT)}
+    assert not Cell(1.0, {a: 198, b: 2}).certain()
+    assert Cell(1.0, {a: 198, "jammed": 2}).action() is None
+    assert Cell(1.0, {"fell_off": 5}).action() is None
 
 
 def test_uncertainty_problems():
-    assert cal.Uncertainty().problem() is None
-    assert "mu" in cal.Uncertainty(mu=(0.3, 0.1)).problem()
-    assert "restitution" in cal.Uncertainty(restitution=(0.0, 1.5)).problem()
-    assert "trials" in cal.Uncertainty(trials=0).problem()
-    assert "fine" in cal.Uncertainty(fine_deg=5.0, coarse_deg=2.0).problem()
+    assert Uncertainty().problem() is None
+    assert "mu" in Uncertainty(mu=(0.3, 0.1)).problem()
+    assert "restitution" in Uncertainty(restitution=(0.0, 1.5)).problem()
+    assert "trials" in Uncertainty(trials=0).problem()
+    assert "fine" in Uncertainty(fine_deg=5.0, coarse_deg=2.0).problem()
 
 
 def test_trial_physics_is_a_latin_hypercube_and_reproducible():
-    pytest.importorskip("plancc.sim")
     unc = small_unc(trials=10, calib_error_deg=5.0, mu=(0.0, 1.0))
-    p1 = cal.trial_physics(unc, State(0, LEFT), CW, 17)
-    p2 = cal.trial_physics(unc, State(0, LEFT), CW, 17)
+    p1 = trial_physics(unc, State(0, LEFT), CW, 17)
+    p2 = trial_physics(unc, State(0, LEFT), CW, 17)
     assert p1 == p2
     # one trial in each tenth of the mu range and of the start positions
     assert sorted(int(p.mu * 10) for p in p1) == list(range(10))
     assert sorted(int(p.start_pos * 40) for p in p1) == list(range(10))  # in 0..0.25
     assert all(abs(p.calib_error[0]) <= math.radians(5.0) for p in p1)
-    assert cal.trial_physics(unc, State(0, LEFT), CW, 18) != p1
-    assert cal.trial_physics(replace(unc, seed=1), State(0, LEFT), CW, 17) != p1
+    assert trial_physics(unc, State(0, LEFT), CW, 18) != p1
+    assert trial_physics(replace(unc, seed=1), State(0, LEFT), CW, 17) != p1
 
 
 def test_trial_plan_squeezes_tilts_and_releases_within_the_rig():
@@ -125,13 +128,13 @@ def test_trial_plan_squeezes_tilts_and_releases_within_the_rig():
     for s in (State(0, LEFT), State(1, RIGHT)):
         for deg in (31.0, 90.0, 170.0):
             phi = math.radians(deg)
-            unc = cal.Uncertainty()
-            plan = cal.trial_plan(phi, s, unc, RIG)
+            unc = Uncertainty()
+            plan = trial_plan(phi, s, unc, RIG)
             tilt = "TILT_CW" if s.palm == LEFT else "TILT_CCW"
             hold_start, hold_land = (("SQUEEZE_HOLD_LEFT", "SQUEEZE_HOLD_RIGHT") if s.palm == LEFT
                                      else ("SQUEEZE_HOLD_RIGHT", "SQUEEZE_HOLD_LEFT"))
             assert [st.kind for st in plan.steps] == [hold_start, tilt, hold_land]
-            top = cal.release_phi(phi, unc.squeeze_deg)
+            top = release_phi(phi, unc.squeeze_deg)
             assert top == pytest.approx(min(phi + math.radians(20.0), math.pi - 1e-3))
             assert plan.load_phi == top and plan.steps[-1].phi == top
             assert [st.phi for st in plan.steps[:2]] == [phi, phi]
@@ -153,7 +156,7 @@ def test_refinement_finds_the_change_to_a_fine_step(table):
     js = sorted(cells)
     # where the destination changes, the sampled points end one fine step apart
     for a, b in zip(js, js[1:]):
-        if cal._signature(cells[a]) != cal._signature(cells[b]):
+        if cell_signature(cells[a]) != cell_signature(cells[b]):
             assert b - a == 1
     below = [j for j in js if table.phi(j) < B1]
     above = [j for j in js if table.phi(j) > B1]
@@ -184,16 +187,15 @@ def test_failures_and_uncertain_cells(table):
 
 
 def test_table_does_not_depend_on_jobs_and_survives_json(table):
-    t2 = cal.build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=fake_simulate, jobs=2)
+    t2 = build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=fake_simulate, jobs=2)
     assert json.dumps(t2.as_json(), sort_keys=True) == json.dumps(table.as_json(), sort_keys=True)
-    back = cal.CalibrationTable.from_json(json.loads(json.dumps(table.as_json())))
+    back = CalibrationTable.from_json(json.loads(json.dumps(table.as_json())))
     assert back.as_json() == table.as_json()
     with pytest.raises(ValueError):
-        cal.CalibrationTable.from_json({**table.as_json(), "format": 99})
+        CalibrationTable.from_json({**table.as_json(), "format": 99})
 
 
 def test_cache_is_reused_and_a_broken_one_rebuilt(tmp_path, monkeypatch, capsys):
-    pytest.importorskip("plancc.sim")
     monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path))
     calls = []
 
@@ -202,25 +204,25 @@ def test_cache_is_reused_and_a_broken_one_rebuilt(tmp_path, monkeypatch, capsys)
         return fake_simulate(*a, **k)
 
     unc = small_unc(coarse_deg=30.0)
-    t1, hit1 = cal.cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
+    t1, hit1 = cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
     n = len(calls)
-    t2, hit2 = cal.cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
+    t2, hit2 = cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
     assert (hit1, hit2) == (False, True) and len(calls) == n
     assert t2.as_json() == t1.as_json()
     files = list(tmp_path.glob("calib-*.json"))
     assert len(files) == 1
     files[0].write_text("{not json")
-    t3, hit3 = cal.cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
+    t3, hit3 = cached_table(HOUSE.geometry, RIG, REST[:1], unc, jobs=1, simulate=counting)
     assert not hit3 and len(calls) == 2 * n and t3.as_json() == t1.as_json()
     assert "unreadable calibration cache" in capsys.readouterr().err
     # another uncertainty is another table
-    cal.cached_table(HOUSE.geometry, RIG, REST[:1], small_unc(coarse_deg=30.0, seed=3), jobs=1,
+    cached_table(HOUSE.geometry, RIG, REST[:1], small_unc(coarse_deg=30.0, seed=3), jobs=1,
                      simulate=counting)
     assert len(list(tmp_path.glob("calib-*.json"))) == 2
 
 
 def test_motions_cover_the_grid_and_follow_the_table(table):
-    motions = cal.calibrated_motions(table, REST)
+    motions = calibrated_motions(table, REST)
     for d in ("cw", "ccw"):
         ms = sorted((m for m in motions if m.direction == d), key=lambda m: m.phi_lo)
         for a, b in zip(ms, ms[1:]):
@@ -281,11 +283,10 @@ def assert_released(plan, tilt_phis, squeeze_deg):
 
 
 def test_a_plan_on_the_table_replays_through_it():
-    pytest.importorskip("plancc.sim")
     geom = HOUSE.geometry
     p0 = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="robust"))
     unc = small_unc()
-    table = cal.build_table(geom, RIG, p0.rests, unc, simulate=geometric_simulate, jobs=1)
+    table = build_table(geom, RIG, p0.rests, unc, simulate=geometric_simulate, jobs=1)
     p = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="calibrated"), calibration=table)
     reached = 0
     for goal in p.rests:
@@ -312,12 +313,11 @@ def test_no_plan_reason_compares_with_the_thesis_model_on_the_same_goal_set():
     """Modulo symmetry the thesis' model orients the rectangle (docs/results.md);
     the reason of a calibrated failure must compare with that, not with the
     exact goal the thesis' model cannot reach either."""
-    pytest.importorskip("plancc.sim")
     part = load_part(ROOT / "parts/rectangle-3x2.json")
     rig = THESIS_RIG.in_units(part.units)
     unc = small_unc(trials=2, coarse_deg=30.0)
     rests = rest_states(part.geometry)
-    table = cal.build_table(part.geometry, rig, rests, unc, simulate=failing_simulate, jobs=1)
+    table = build_table(part.geometry, rig, rests, unc, simulate=failing_simulate, jobs=1)
     goal = State(0, LEFT)
     sym = Planner(part.geometry, rig, 0.2, 0.1, PlanOptions(model="calibrated", modulo_symmetry=True),
                   calibration=table).plan(goal)
@@ -334,21 +334,19 @@ COARSE = ["--calib-trials", "3", "--calib-coarse", "20", "--calib-step", "5", "-
 
 
 def test_real_calibration_is_deterministic_for_a_seed():
-    pytest.importorskip("plancc.sim")
     part = load_part(RECT)
     rig = THESIS_RIG.in_units(part.units)
-    unc = cal.Uncertainty(mu=(0.15, 0.2), trials=2, coarse_deg=30.0, fine_deg=10.0)
+    unc = Uncertainty(mu=(0.15, 0.2), trials=2, coarse_deg=30.0, fine_deg=10.0)
     states = [State(0, LEFT), State(1, RIGHT)]
-    t1 = cal.build_table(part.geometry, rig, states, unc, jobs=1)
-    t2 = cal.build_table(part.geometry, rig, states, unc, jobs=2)
+    t1 = build_table(part.geometry, rig, states, unc, jobs=1)
+    t2 = build_table(part.geometry, rig, states, unc, jobs=2)
     assert t1.as_json() == t2.as_json()
     assert t1.simulations >= 2 * len(states) * 2
-    t3 = cal.build_table(part.geometry, rig, states, replace(unc, seed=5), jobs=2)
+    t3 = build_table(part.geometry, rig, states, replace(unc, seed=5), jobs=2)
     assert t3.uncertainty.seed == 5   # another seed is another set of trials (outcomes may agree)
 
 
 def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, capsys):
-    pytest.importorskip("plancc.sim")
     from plancc.cli.main import main
 
     monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path / "cache"))
@@ -401,15 +399,15 @@ def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, cap
     capsys.readouterr()
     slow_files = set((tmp_path / "cache").glob("calib-*.json")) - set(files)
     assert len(slow_files) == 1 and files[0].stat().st_mtime_ns == stamp
-    slow = cal.load_table(next(iter(slow_files)))
-    first = cal.load_table(files[0])
+    slow = load_table(next(iter(slow_files)))
+    first = load_table(files[0])
     assert slow.cells == first.cells and slow.slow and slow.uncertainty.slow_omega == 0.25
     doc2 = json.loads(rep.read_text())
     assert sum(g["reachable"] for g in doc2["goals"]) >= sum(g["reachable"] for g in doc["goals"])
 
 
 def test_default_friction_floor_follows_the_servo_error():
-    from plancc.cli.compile import default_mu_floor
+    from plancc.api import default_mu_floor
 
     # below tan(error) a part slides off a palm that should be level
     for err in (0.0, 1.0, 2.0, 5.0, 8.0):
@@ -423,7 +421,7 @@ def test_default_friction_floor_follows_the_servo_error():
 def test_calibrated_analysis_follows_the_table(table, tmp_path):
     from plancc.plan.replay import propagate
 
-    ana = cal.CalibratedAnalysis(table, REST)
+    ana = CalibratedAnalysis(table, REST)
     s = State(0, LEFT)
     for t in ana.transitions:
         for j in range(table.count):
@@ -443,13 +441,13 @@ def test_calibrated_analysis_follows_the_table(table, tmp_path):
     # the file form loads; a broken one is a one-line ValueError
     f = tmp_path / "t.json"
     f.write_text(json.dumps(table.as_json()))
-    assert cal.load_table(f).as_json() == table.as_json()
+    assert load_table(f).as_json() == table.as_json()
     f.write_text("[1, 2")
     with pytest.raises(ValueError, match="not JSON"):
-        cal.load_table(f)
-    f.write_text(json.dumps({"format": cal.FORMAT}))
+        load_table(f)
+    f.write_text(json.dumps({"format": FORMAT}))
     with pytest.raises(ValueError, match="not a calibration table"):
-        cal.load_table(f)
+        load_table(f)
 
 
 def test_cells_along_is_cell_at_everywhere(table):
@@ -473,8 +471,8 @@ def test_summary_counts_every_grid_point_once(table):
 
 def test_outcome_label_names_edges_and_failures():
     names = HOUSE.geometry.edge_names
-    assert cal.outcome_label("0:left", names) == State(0, LEFT).label(names)
-    assert cal.outcome_label("jammed", names) == "jammed"
+    assert outcome_label("0:left", names) == State(0, LEFT).label(names)
+    assert outcome_label("jammed", names) == "jammed"
 
 
 # --- the slower speed (Uncertainty.slow_omega) --------------------------------
@@ -498,9 +496,8 @@ def speed_simulate(geom, rig, rows, start, physics, **kw):
 
 
 def test_the_slower_speed_is_sampled_where_the_first_is_not_certain():
-    pytest.importorskip("plancc.sim")
     unc = small_unc(slow_omega=0.2)
-    t = cal.build_table(HOUSE.geometry, RIG, REST, unc, simulate=speed_simulate, jobs=1)
+    t = build_table(HOUSE.geometry, RIG, REST, unc, simulate=speed_simulate, jobs=1)
     assert t.slow
     for (s, d) in t.cells:
         base = t.cells_along(s, d)
@@ -515,51 +512,50 @@ def test_the_slower_speed_is_sampled_where_the_first_is_not_certain():
     assert sm["uncertain_to_certain"] > sm["uncertain"] / 2
     # its trials are its own (another seed sequence), and it survives JSON and jobs
     # (the calibration speed's seeds are what they were before the slower speed existed)
-    assert cal.cell_seed(0, REST[0], CW, 5).entropy == [0, 7919, 0, 0, 0, 5]
-    assert cal.cell_seed(0, REST[0], CW, 5, True).entropy != cal.cell_seed(0, REST[0], CW, 5).entropy
-    assert cal.trial_physics(unc, REST[0], CW, 5, True) != cal.trial_physics(unc, REST[0], CW, 5)
-    back = cal.CalibrationTable.from_json(json.loads(json.dumps(t.as_json())))
+    assert cell_seed(0, REST[0], CW, 5).entropy == [0, 7919, 0, 0, 0, 5]
+    assert cell_seed(0, REST[0], CW, 5, True).entropy != cell_seed(0, REST[0], CW, 5).entropy
+    assert trial_physics(unc, REST[0], CW, 5, True) != trial_physics(unc, REST[0], CW, 5)
+    back = CalibrationTable.from_json(json.loads(json.dumps(t.as_json())))
     assert back.as_json() == t.as_json() and back.slow_summary() == sm
-    t2 = cal.build_table(HOUSE.geometry, RIG, REST, unc, simulate=speed_simulate, jobs=2)
+    t2 = build_table(HOUSE.geometry, RIG, REST, unc, simulate=speed_simulate, jobs=2)
     assert t2.as_json() == t.as_json()
     # without a slower speed nothing changes: no slow cells, the same cache key as before it existed
-    t0 = cal.build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=speed_simulate, jobs=1)
+    t0 = build_table(HOUSE.geometry, RIG, REST, small_unc(), simulate=speed_simulate, jobs=1)
     assert not t0.slow and "slow" not in json.dumps(t0.as_json())
-    assert "slow_omega" not in cal.Uncertainty().as_json()
-    assert cal.cache_key(HOUSE.geometry, RIG, REST, small_unc()) != cal.cache_key(HOUSE.geometry, RIG, REST, unc)
-    assert "slower calibration speed" in cal.Uncertainty(slow_omega=0.6).problem()
-    assert "slower calibration speed" in cal.Uncertainty(slow_omega=0.01).problem()
+    assert "slow_omega" not in Uncertainty().as_json()
+    assert cache_key(HOUSE.geometry, RIG, REST, small_unc()) != cache_key(HOUSE.geometry, RIG, REST, unc)
+    assert "slower calibration speed" in Uncertainty(slow_omega=0.6).problem()
+    assert "slower calibration speed" in Uncertainty(slow_omega=0.01).problem()
 
 
 def test_the_slow_trial_tilts_at_the_slower_speed():
     from plancc.plan.trajectory import sample
 
-    unc = cal.Uncertainty(slow_omega=0.2)
+    unc = Uncertainty(slow_omega=0.2)
     phi = math.radians(90.0)
-    fast = cal.trial_plan(phi, State(0, LEFT), unc, RIG)
-    slow = cal.trial_plan(phi, State(0, LEFT), unc, RIG, slow=True)
+    fast = trial_plan(phi, State(0, LEFT), unc, RIG)
+    slow = trial_plan(phi, State(0, LEFT), unc, RIG, slow=True)
     assert [st.omega for st in fast.steps] == [0.5, 0.5, 0.5]
     assert [st.omega for st in slow.steps] == [0.5, 0.2, 0.5]
-    assert tilt_speed(sample(slow, cal.SAMPLE_RATE_HZ)) == pytest.approx(0.2, abs=0.01)
-    assert tilt_speed(sample(fast, cal.SAMPLE_RATE_HZ)) == pytest.approx(0.5, abs=0.01)
+    assert tilt_speed(sample(slow, SAMPLE_RATE_HZ)) == pytest.approx(0.2, abs=0.01)
+    assert tilt_speed(sample(fast, SAMPLE_RATE_HZ)) == pytest.approx(0.5, abs=0.01)
 
 
 def test_plans_use_the_slower_speed_where_it_helps():
     """On a stand-in rig where fast tilts overshoot at high friction, the
     slower calibrated speed reaches more goals; its steps run no faster than
     it, replay through its cells, and verify's expectations follow it."""
-    pytest.importorskip("plancc.sim")
     from plancc.plan.replay import propagate
 
     geom = HOUSE.geometry
     rests = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="robust")).rests
     unc = small_unc(trials=4, slow_omega=0.2)
-    with_slow = cal.build_table(geom, RIG, rests, unc, simulate=speed_simulate, jobs=2)
-    without = cal.build_table(geom, RIG, rests, replace(unc, slow_omega=0.0), simulate=speed_simulate, jobs=2)
+    with_slow = build_table(geom, RIG, rests, unc, simulate=speed_simulate, jobs=2)
+    without = build_table(geom, RIG, rests, replace(unc, slow_omega=0.0), simulate=speed_simulate, jobs=2)
     reached = {}
     for name, table in (("slow", with_slow), ("fast", without)):
         p = Planner(geom, RIG, 0.2, 0.1, PlanOptions(model="calibrated"), calibration=table)
-        ana = cal.CalibratedAnalysis(table, p.rests)
+        ana = CalibratedAnalysis(table, p.rests)
         reached[name] = 0
         for goal in p.rests:
             res = p.plan(goal)
@@ -578,7 +574,6 @@ def test_plans_use_the_slower_speed_where_it_helps():
 
 
 def test_the_slower_speed_reuses_the_cached_first_pass(tmp_path, monkeypatch):
-    pytest.importorskip("plancc.sim")
     monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path))
     calls = []
 
@@ -587,14 +582,14 @@ def test_the_slower_speed_reuses_the_cached_first_pass(tmp_path, monkeypatch):
         return speed_simulate(geom, rig, rows, *a, **k)
 
     unc = small_unc(coarse_deg=30.0)
-    cal.cached_table(HOUSE.geometry, RIG, REST, unc, jobs=1, simulate=counting)
+    cached_table(HOUSE.geometry, RIG, REST, unc, jobs=1, simulate=counting)
     first = len(calls)
-    slow, hit = cal.cached_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2), jobs=1,
+    slow, hit = cached_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2), jobs=1,
                                  simulate=counting)
     assert not hit and calls[first:] and all(calls[first:])   # only slower tilts were simulated
-    fresh = cal.build_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2), simulate=speed_simulate,
+    fresh = build_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2), simulate=speed_simulate,
                             jobs=1)
     assert slow.as_json() == fresh.as_json()
     with pytest.raises(ValueError, match="other inputs"):
-        cal.build_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2, seed=4),
+        build_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2, seed=4),
                         simulate=speed_simulate, jobs=1, base=fresh)

@@ -1,4 +1,4 @@
-"""`plancc show` and `plancc trajectory` (compiler/plancc/cli_plan.py), run
+"""`plancc show` and `plancc trajectory` (compiler/plancc/cli/show.py), run
 through a small argparse parser built the way plancc.cli.main builds its own."""
 
 import csv
@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from plancc.plan import trajectory as tr
-from plancc.cli.main import _Parser
-from plancc.cli.show import add_show_parser, add_trajectory_parser, show_rows
+from plancc.cli.main import Parser
+from plancc.cli.show import add_show_parser, add_trajectory_parser
+from plancc.plan.describe import show_rows
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanccError, PlanError
 from plancc.formats.planfile import Plan, Step, decode_plan, encode_plan, plan_id, read_plan
 from plancc.model.states import State
@@ -43,8 +44,8 @@ def plan_file(tmp_path):
 
 
 def parser():
-    p = _Parser(prog="plancc")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    p = Parser(prog="plancc")
+    sub = p.add_subparsers(dest="command", parser_class=Parser, metavar="COMMAND")
     add_show_parser(sub)
     add_trajectory_parser(sub)
     return p

@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import functools
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,8 +34,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import quasistatic as qs  # noqa: E402
+import quasistatic as qs  # a sibling module: pytest puts this folder on the path
 
 from plancc.model.geometry import part_geometry  # noqa: E402
 from plancc.model.states import State  # noqa: E402

@@ -1,4 +1,4 @@
-"""Plan search, speed limits and compiled plans (issue: Compiler, part 2).
+"""Plan search, speed limits and compiled plans (docs/planning.md).
 
 Thesis numbers: §5.2.1 (house: homing to exactly 4 of 10 goals at
 mu_max = 0.2), the shared notes' reference counts (10 at 0.1, none at
@@ -265,13 +265,13 @@ def test_cli_unreachable_goal_exits_3_with_a_reason(capsys):
 def test_cli_bad_goal_exits_2_before_any_calibration(tmp_path, monkeypatch, capsys):
     """The default model calibrates for minutes on an empty cache: a bad --goal
     or --start must be refused first."""
-    from plancc.calibration import core as calibration
+    from plancc.calibration import cache as calibration_cache
 
     def no_calibration(*a, **kw):
         raise AssertionError("calibrated before checking the arguments")
 
     monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path / "empty-cache"))
-    monkeypatch.setattr(calibration, "build_table", no_calibration)
+    monkeypatch.setattr(calibration_cache, "build_table", no_calibration)
     assert main([str(ROOT / "parts/house.json"), "--goal", "z:left"]) == 2
     assert main([str(ROOT / "parts/house.json"), "--start", "a:up"]) == 2
     assert main([str(ROOT / "parts/triangle.json"), "--start", "0:left", "--model", "thesis"]) in (0, 3)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from plancc.cli.show import show_json
+from plancc.plan.describe import show_json
 from plancc.formats.planfile import decode_plan, plan_id
 from plancc.plan.trajectory import sample
 

@@ -1,10 +1,9 @@
-"""`plancc verify` (compiler/plancc/verify.py, cli_verify.py) against a fake
-simulator that follows the agreed interface (/work/shared-notes/sim-interface.md),
-and one end-to-end test with the real plancc.sim (skipped until it is merged)."""
+"""`plancc verify` (compiler/plancc/verify/, cli/verify.py) against a fake
+simulator that follows the simulator's interface (docs/simulation.md), and
+end-to-end tests with the real plancc.sim."""
 
 from __future__ import annotations
 
-import importlib.util
 import io
 import json
 import math
@@ -18,8 +17,11 @@ import pytest
 
 from plancc.cli import verify as cli_verify
 from plancc.plan import trajectory as tr
-from plancc.verify import core as vf
-from plancc.cli.main import _Parser
+from plancc.verify import statistics as vs
+from plancc.verify import trials as vf
+from plancc.cli.progress import Progress
+from plancc.sim.classify import pose_state
+from plancc.cli.main import Parser
 from plancc.cli.verify import add_verify_parser
 from plancc.errors import EXIT_BAD_INPUT, EXIT_INTERNAL
 from plancc.plan.replay import check_fingerprint, plan_analysis, propagate, start_set
@@ -171,7 +173,7 @@ class FakeSim:
 
 # ---------------------------------------------------------------- Wilson interval
 
-def wilson_by_roots(s, n, z=vf.WILSON_Z):
+def wilson_by_roots(s, n, z=vs.WILSON_Z):
     """Independently: the roots of (p_hat - p)^2 = z^2 p (1 - p) / n."""
     ph = s / n
     a = 1 + z * z / n
@@ -183,7 +185,7 @@ def wilson_by_roots(s, n, z=vf.WILSON_Z):
 
 @pytest.mark.parametrize("s,n", [(0, 1), (1, 1), (13, 15), (4, 15), (15, 16), (500, 1000), (999, 1000), (3, 7)])
 def test_wilson_matches_the_quadratic(s, n):
-    lo, hi = vf.wilson_interval(s, n)
+    lo, hi = vs.wilson_interval(s, n)
     rlo, rhi = wilson_by_roots(s, n)
     assert lo == pytest.approx(rlo, abs=1e-12) and hi == pytest.approx(rhi, abs=1e-12)
     assert lo <= s / n <= hi
@@ -193,20 +195,20 @@ def test_wilson_known_values():
     # Newcombe (1998), Statistics in Medicine 17:857, Table I, method 3 (score, no correction)
     for (s, n), (lo, hi) in {(81, 263): (0.2553, 0.3662), (15, 148): (0.0624, 0.1605),
                              (0, 20): (0.0, 0.1611), (1, 29): (0.0061, 0.1718)}.items():
-        got = vf.wilson_interval(s, n)
+        got = vs.wilson_interval(s, n)
         assert got[0] == pytest.approx(lo, abs=5e-5) and got[1] == pytest.approx(hi, abs=5e-5)
     # closed forms at the ends: 0/n -> [0, z^2/(n+z^2)], n/n -> [n/(n+z^2), 1]
-    z2 = vf.WILSON_Z ** 2
-    assert vf.wilson_interval(0, 10) == (0.0, pytest.approx(z2 / (10 + z2)))
-    assert vf.wilson_interval(10, 10) == (pytest.approx(10 / (10 + z2)), 1.0)
+    z2 = vs.WILSON_Z ** 2
+    assert vs.wilson_interval(0, 10) == (0.0, pytest.approx(z2 / (10 + z2)))
+    assert vs.wilson_interval(10, 10) == (pytest.approx(10 / (10 + z2)), 1.0)
     # symmetric under s -> n - s
-    lo, hi = vf.wilson_interval(4, 15)
-    lo2, hi2 = vf.wilson_interval(11, 15)
+    lo, hi = vs.wilson_interval(4, 15)
+    lo2, hi2 = vs.wilson_interval(11, 15)
     assert lo == pytest.approx(1 - hi2) and hi == pytest.approx(1 - lo2)
     with pytest.raises(ValueError):
-        vf.wilson_interval(1, 0)
+        vs.wilson_interval(1, 0)
     with pytest.raises(ValueError):
-        vf.wilson_interval(3, 2)
+        vs.wilson_interval(3, 2)
 
 
 # ---------------------------------------------------------------- ranges, draws
@@ -280,18 +282,18 @@ def test_classify_pose_inverts_the_forward_model(setups, case):
             for e in range(g.n):
                 st = State(e, palm)
                 row = (1.0, psi_l, psi_r, *pose(g, rig, st, psi_l, psi_r, rig.palm_length / 2))
-                assert vf.classify_pose(g, rig, row) == st
+                assert pose_state(g, rig, row) == st
                 # lifted off the palm by a fifth of the part's size: no state
                 x, y, th = row[3:]
                 psi = psi_l if palm == LEFT else psi_r
                 nrm = (math.sin(psi), -math.cos(psi)) if palm == LEFT else (-math.sin(psi), math.cos(psi))
                 lifted = (1.0, psi_l, psi_r, x + 0.2 * g.size * nrm[0], y + 0.2 * g.size * nrm[1], th)
-                assert vf.classify_pose(g, rig, lifted) is None
+                assert pose_state(g, rig, lifted) is None
                 # tipped by 20 degrees about the CG: no state
-                assert vf.classify_pose(g, rig, (1.0, psi_l, psi_r, x, y, th + math.radians(20))) is None
+                assert pose_state(g, rig, (1.0, psi_l, psi_r, x, y, th + math.radians(20))) is None
                 # beyond the palm's free end: no state
                 off_palm = (1.0, psi_l, psi_r, 40.0 * rig.palm_length, 0.0, th)
-                assert vf.classify_pose(g, rig, off_palm) is None
+                assert pose_state(g, rig, off_palm) is None
 
 
 def test_classify_pose_small_errors_and_wedged(setups):
@@ -300,9 +302,9 @@ def test_classify_pose_small_errors_and_wedged(setups):
     st = State(0, LEFT)
     x, y, th = pose(g, rig, st, math.pi, 0.0, 10.0)
     # a little sunk in and turned (an engine's contact slop): still that state
-    assert vf.classify_pose(g, rig, (0, math.pi, 0.0, x, y - 0.01 * g.size, th + math.radians(2))) == st
+    assert pose_state(g, rig, (0, math.pi, 0.0, x, y - 0.01 * g.size, th + math.radians(2))) == st
     # far from any palm
-    assert vf.classify_pose(g, rig, (0, math.pi, 0.0, x, y + 5.0, th)) is None
+    assert pose_state(g, rig, (0, math.pi, 0.0, x, y + 5.0, th)) is None
 
 
 def test_observe_steps(setups):
@@ -384,7 +386,7 @@ def test_settle_step_expects_no_rest_state(setups):
     for ex in su.expected.values():
         assert ex[0] == frozenset([UNMODELLED])
         assert UNMODELLED not in ex[1] and plan.goal in ex[-1]
-    assert vf.first_divergence((vf.JAMMED,) + tuple(min(e) for e in ex[1:]), ex) is None
+    assert vs.first_divergence((vf.JAMMED,) + tuple(min(e) for e in ex[1:]), ex) is None
     # a known-start plan keeps its leading steps modelled
     _p, _r, kplan, ksu = setups["house-known-a-to-e"]
     assert all(UNMODELLED not in e for ex in ksu.expected.values() for e in ex)
@@ -393,7 +395,7 @@ def test_settle_step_expects_no_rest_state(setups):
 # ---------------------------------------------------------------- running and statistics
 
 def expected_counts(params, setup):
-    out = {c: 0 for c in vf.CLASSES}
+    out = {c: 0 for c in vs.CLASSES}
     for p in params:
         out[fake_rule(p)] += 1
     return out
@@ -433,7 +435,7 @@ def test_summary_counts_what_the_fake_did(setups, case):
     params = vf.trial_params(vf.draw_uniforms(11, 120), starts, (0.02, 0.2), (0.0, 0.3), 8.0)
     fake = FakeSim(su)
     res = vf.run_trials(su, params, fake, jobs=1)
-    doc = vf.summarize(su, params, res)
+    doc = vs.summarize(su, params, res)
     run = {"calib_error_deg": 8.0, "calib_mode": "uniform", **doc}   # what the command adds
     jsonschema.validate({"x": run}, {"type": "object", "properties": {"x": {"$ref": "#/$defs/run"}},
                                      "$defs": SCHEMA["$defs"]})  # the run part of the report schema
@@ -442,7 +444,7 @@ def test_summary_counts_what_the_fake_did(setups, case):
     assert all(v > 0 for v in want.values())   # the draw exercises every rule
     assert doc["trials"] == 120 and doc["success"] == want["success"]
     assert doc["success_rate"] == want["success"] / 120
-    assert doc["wilson95"] == list(vf.wilson_interval(want["success"], 120))
+    assert doc["wilson95"] == list(vs.wilson_interval(want["success"], 120))
     names = part.geometry.edge_names
     wrong = {}
     for p in params:
@@ -498,7 +500,7 @@ def test_results_do_not_depend_on_jobs_or_order(setups):
     # reversed order: the same per trial
     r3 = vf.run_trials(su, params[::-1], fake, jobs=2)
     assert [(r.index, r.kind, r.state, r.t_end, r.observed) for r in r3][::-1] == strip
-    assert vf.summarize(su, params, r1) == vf.summarize(su, params, r2)
+    assert vs.summarize(su, params, r1) == vs.summarize(su, params, r2)
 
 
 def test_the_fake_gets_the_plans_trajectory_and_the_drawn_physics(setups):
@@ -517,18 +519,18 @@ def test_the_fake_gets_the_plans_trajectory_and_the_drawn_physics(setups):
 def test_first_divergence():
     a, b, c = State(0, LEFT), State(1, RIGHT), State(2, LEFT)
     exp = [frozenset([a, b]), frozenset([c]), frozenset([a])]
-    assert vf.first_divergence((a, c, a), exp) is None
-    assert vf.first_divergence((c, c, a), exp) == 0
-    assert vf.first_divergence((b, "moving", a), exp) == 1
+    assert vs.first_divergence((a, c, a), exp) is None
+    assert vs.first_divergence((c, c, a), exp) == 0
+    assert vs.first_divergence((b, "moving", a), exp) == 1
     from plancc.plan.replay import UNMODELLED
-    assert vf.first_divergence((c, b, a), [frozenset([UNMODELLED]), frozenset([b]), exp[2]]) is None
+    assert vs.first_divergence((c, b, a), [frozenset([UNMODELLED]), frozenset([b]), exp[2]]) is None
 
 
 # ---------------------------------------------------------------- the command line
 
 def parser():
-    p = _Parser(prog="plancc")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    p = Parser(prog="plancc")
+    sub = p.add_subparsers(dest="command", parser_class=Parser, metavar="COMMAND")
     add_verify_parser(sub)
     return p
 
@@ -696,22 +698,6 @@ def test_gif_rows():
     assert len(cli_verify.gif_rows(trace[:1], 25.0)) == 1
 
 
-def test_cli_gif_without_the_drawing_module(capsys, fake_backend, tmp_path):
-    if importlib.util.find_spec("plancc.draw") is not None:
-        pytest.skip("plancc.draw is installed")
-    code, out, err = run(capsys, *args_for("house-known-a-to-e"), "--trials", "2", "--gif", tmp_path / "a.gif")
-    assert code == EXIT_INTERNAL and out == ""
-    assert err.strip() == "plancc: error: plancc verify: --gif needs plancc.draw.animation (cannot import plancc.draw)"
-
-
-def test_cli_without_the_simulator(capsys):
-    if importlib.util.find_spec("plancc.sim") is not None:
-        pytest.skip("plancc.sim is installed")
-    code, out, err = run(capsys, *args_for("house-known-a-to-e"), "--trials", "2")
-    assert code == EXIT_INTERNAL and out == ""
-    assert err.count("\n") == 1 and "the simulator is not available" in err
-
-
 @pytest.mark.parametrize("extra,where", [
     (["--trials", "0"], "--trials must be 1"),
     (["--trials", "x"], "not an integer"),
@@ -768,19 +754,17 @@ def test_progress_deciles():
         p(k)
     assert len(s.getvalue().splitlines()) == 10
     s = io.StringIO()
-    p = cli_verify.Progress(10, s, enabled=False)
+    p = Progress(10, s, enabled=False)
     p(10)
     assert s.getvalue() == ""
 
 
 def vf_progress(stream, total):
-    return cli_verify.Progress(total, stream)
+    return Progress(total, stream)
 
 
 # ---------------------------------------------------------------- with the real simulator
 
-@pytest.mark.skipif(importlib.util.find_spec("plancc.sim") is None,
-                    reason="plancc.sim (the simulated rig, issue 6) is not merged yet")
 def test_verify_end_to_end_with_the_simulator(capsys):
     """A short plan (3 steps, known start) on the real simulated rig, few trials."""
     code, out, err = run(capsys, *args_for("house-known-a-to-e"), "--trials", "4", "--jobs", "2",
@@ -810,8 +794,6 @@ def test_a_failing_simulator_names_the_trial(setups):
         assert multiprocessing.active_children() == []   # the workers were stopped
 
 
-@pytest.mark.skipif(importlib.util.find_spec("plancc.sim") is None or importlib.util.find_spec("plancc.draw") is None,
-                    reason="needs plancc.sim and plancc.draw (issue 6), not merged yet")
 def test_verify_gif_end_to_end(capsys, tmp_path):
     gif = tmp_path / "trial0.gif"
     code, out, err = run(capsys, *args_for("house-known-a-to-e"), "--trials", "1", "--jobs", "1",

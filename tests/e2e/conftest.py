@@ -1,18 +1,15 @@
 """Fixtures for the end-to-end tests: the host build of the firmware
 (build/palmorient-host, made by tools/test-firmware.sh) started on a
 pseudo-terminal in fast mode, with its storage file and servo log in a
-temporary folder. Helpers are in e2e_support.py."""
+temporary folder. The host-build driver is plancc.device.host."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from e2e_support import HOST, Console, HostDevice, build_host  # noqa: E402
+from plancc.device.host import HOST, Console, HostDevice, build_host
 
 
 @pytest.fixture(scope="session")

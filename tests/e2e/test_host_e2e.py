@@ -19,16 +19,13 @@ from pathlib import Path
 import pytest
 
 import planbin
-from e2e_support import ROOT, Console, HostDevice
+from plancc.device.host import ROOT, Console, HostDevice
 
-flash = pytest.importorskip("plancc.device.flash")
+from plancc.device import flash, framing  # noqa: E402
 from plancc.errors import DeviceError, PlanccError  # noqa: E402
 
-try:
-    from plancc.formats import planfile
-    from plancc.plan import trajectory
-except ImportError:  # the compiler's plan side is written concurrently
-    planfile = trajectory = None
+from plancc.formats import planfile  # noqa: E402
+from plancc.plan import trajectory  # noqa: E402
 
 VECTORS = sorted((ROOT / "tests" / "vectors").glob("*.bin"))
 
@@ -37,16 +34,9 @@ VECTORS = sorted((ROOT / "tests" / "vectors").glob("*.bin"))
 TEST_CAL = {"left": ((90.0, 1460.0), (180.0, 2262.5)), "right": ((0.0, 1015.0), (90.0, 1830.0))}
 
 
-def need_plan_side():
-    if planfile is None or trajectory is None:
-        pytest.skip("compiler/plancc/planfile.py or trajectory.py is not there yet: "
-                    "no plancc reference to compare with")
-
-
 def sample_plan(omega_scale: float = 1.0) -> bytes:
     """The tests' own plan (every step kind, trapezoids, a triangle, a
     zero-length step, dwells), encoded by plancc.formats.planfile."""
-    need_plan_side()
     from plancc.model.states import State
 
     steps = [
@@ -67,7 +57,6 @@ def sample_plan(omega_scale: float = 1.0) -> bytes:
 
 def reference_rows(plan_bytes: bytes, rate: int):
     """plancc trajectory's rows (t, phi, beta, psi_left, psi_right) for the plan."""
-    need_plan_side()
     return trajectory.sample(planfile.decode_plan(plan_bytes), rate).tolist()
 
 
@@ -262,11 +251,11 @@ def test_plan_and_calibration_survive_a_power_cycle(device, console):
 # ------------------------------------------------------------- plancc flash
 
 def _cli(argv):
-    from plancc.cli.main import _Parser
+    from plancc.cli.main import Parser
     from plancc.cli.flash import add_flash_parser
 
-    p = _Parser(prog="plancc")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    p = Parser(prog="plancc")
+    sub = p.add_subparsers(dest="command", parser_class=Parser)
     add_flash_parser(sub)
     args = p.parse_args(argv)
     try:
@@ -440,7 +429,7 @@ def test_noisy_link_never_leaves_a_wrong_plan(device, seed):
             ok = False  # a link this bad may defeat the retries: then the old plan must stay
     finally:
         link.close()
-    time.sleep(flash.UPLOAD_TIMEOUT_S + 0.5)
+    time.sleep(framing.UPLOAD_TIMEOUT_S + 0.5)
     c = Console(device.port)
     c.sync()
     try:
@@ -490,14 +479,14 @@ def test_power_cut_during_upload(host_binary, tmp_path, cut):
 def test_error_codes_match_the_firmware_header():
     text = (ROOT / "firmware" / "errors.h").read_text()
     codes = {int(c): t for c, t in re.findall(r'X\(E_\w+, (\d+), "([^"]*)"\)', text)}
-    assert codes == flash.FIRMWARE_ERRORS
+    assert codes == framing.FIRMWARE_ERRORS
 
 
 def test_framing_matches_the_firmware():
-    frame = flash.encode_frame(3, b"Q")
+    frame = framing.encode_frame(3, b"Q")
     assert frame[0] == 6 and frame[1] == 3 and frame[-1] == 0x7E
-    assert flash.crc16(b"123456789") == 0x29B1
-    dec = flash.FrameDecoder()
+    assert framing.crc16(b"123456789") == 0x29B1
+    dec = framing.FrameDecoder()
     assert dec.feed(b"\x01\x02garbage~" + frame) == [(3, b"Q")]  # garbage is skipped
     # a truncated frame costs itself and the frame after it (resync on its sync byte), then
     # decoding goes on: the same rule as firmware/frame.c; the host retransmits

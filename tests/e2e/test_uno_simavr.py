@@ -15,19 +15,16 @@ import pytest
 
 import planbin
 import uno_support
-from e2e_support import ROOT, Console
+from plancc.device.host import ROOT, Console
 from uno_support import PIN_LEFT, PIN_RIGHT, UnoDevice
 
-flash = pytest.importorskip("plancc.device.flash")
+from plancc.device import flash, framing  # noqa: E402
 from plancc.errors import DeviceError  # noqa: E402
-from test_host_e2e import (TEST_CAL, NoisyLink, calibrate, need_plan_side, sample_plan,  # noqa: E402
+from test_host_e2e import (TEST_CAL, NoisyLink, calibrate, sample_plan,  # noqa: E402
                            vector_rows)
 
-try:
-    from plancc.formats import planfile
-    from plancc.plan import trajectory
-except ImportError:
-    planfile = trajectory = None
+from plancc.formats import planfile  # noqa: E402
+from plancc.plan import trajectory  # noqa: E402
 
 VECTORS = sorted((ROOT / "tests" / "vectors").glob("*.bin"))
 
@@ -114,7 +111,6 @@ def test_idle_pulses_are_the_home_pose(uno, uno_console):
 
 
 def test_calibrate_upload_run_matches_plancc_trajectory(uno, uno_console):
-    need_plan_side()
     data = sample_plan()
     ref = trajectory.sample(planfile.decode_plan(data), 50).tolist()
     calibrate(uno_console)
@@ -142,7 +138,6 @@ def test_vector_plan_runs_on_the_avr(uno, uno_console, vector):
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_upload_over_a_corrupting_link(uno, seed):
-    need_plan_side()
     old, new = sample_plan(), sample_plan(omega_scale=0.9)
     flash.flash(old, uno.port)
     link = NoisyLink(uno.port, seed, rate=0.004)
@@ -155,7 +150,7 @@ def test_upload_over_a_corrupting_link(uno, seed):
     finally:
         link.close()
     assert link.mangled > 0
-    time.sleep(flash.UPLOAD_TIMEOUT_S / uno.speed + 0.5)
+    time.sleep(framing.UPLOAD_TIMEOUT_S / uno.speed + 0.5)
     c = Console(uno.port)
     c.sync()
     try:
@@ -168,7 +163,6 @@ def test_upload_over_a_corrupting_link(uno, seed):
 
 
 def test_plan_and_calibration_survive_a_reset(uno, uno_console):
-    need_plan_side()
     data = sample_plan()
     calibrate(uno_console)
     pid = flash.flash(data, "uno-sim", ser=uno_console.ser)

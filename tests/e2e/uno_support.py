@@ -12,7 +12,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from e2e_support import stop_process
+from plancc.device.host import stop_process
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("PALM_BUILD_DIR", ROOT / "build"))

@@ -38,8 +38,7 @@ for _ in $(seq 300); do grep -q "^pty: " "$out/sim.out" 2>/dev/null && break; sl
 port=$(sed -n 's/^pty: //p' "$out/sim.out")
 "$PY" - "$port" <<'PYEOF'
 import sys, time
-sys.path.insert(0, "tests/e2e")
-from e2e_support import Console
+from plancc.device.host import Console
 c = Console(sys.argv[1])
 c.sync()
 assert c.cmd("run")[-1] == "ok", "run refused"

@@ -7,42 +7,25 @@ import argparse
 import json
 import math
 
-from plancc.errors import ArgumentError, PlanccError
-
-EXIT_UNREACHABLE = 3
-DEFAULT_SETTLE = 2.0  # s at the loading pose before a calibrated homing plan's first motion
-
-
-class UnreachableGoal(PlanccError):
-    """No plan reaches the goal; the message says why. Exit code 3."""
-
-    exit_code = EXIT_UNREACHABLE
-
-
-def nonnegative_number(text: str) -> float:
-    """argparse type: a finite number >= 0."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(x) or x < 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0: {text!r}")
-    return x
+from plancc import api
+from plancc.cli.args import int_type, nonnegative_number, range_type
+from plancc.cli.output import write_file
+from plancc.cli.progress import calibration_progress
+from plancc.errors import UnreachableGoal
+from plancc.planning.models import MODELS
 
 
 def add_calibration_options(c) -> None:
     """The options of the calibrated model (docs/calibration.md)."""
-    from plancc.cli.verify import _int_type, _range_type
-
     g = c.add_argument_group("calibrated model (docs/calibration.md)")
-    g.add_argument("--mu-range", type=_range_type(), default=None, metavar="LO..HI",
+    g.add_argument("--mu-range", type=range_type(), default=None, metavar="LO..HI",
                    help="friction the machine may have (default: tan(calib error) rounded up "
                         "to 0.05 .. mu_max, e.g. 0.1..0.2)")
-    g.add_argument("--restitution-range", type=_range_type(1.0), default=(0.0, 0.3), metavar="LO..HI",
+    g.add_argument("--restitution-range", type=range_type(1.0), default=(0.0, 0.3), metavar="LO..HI",
                    help="restitution the machine may have (default: 0..0.3)")
     g.add_argument("--calib-error", type=nonnegative_number, default=5.0, metavar="DEG",
                    help="each servo's constant angle error, up to +-DEG (default: 5)")
-    g.add_argument("--calib-trials", type=_int_type(1, 100000, "--calib-trials"), default=None, metavar="N",
+    g.add_argument("--calib-trials", type=int_type(1, 100000, "--calib-trials"), default=None, metavar="N",
                    help="simulated tilts per sampled opening (default: 12)")
     g.add_argument("--calib-step", type=nonnegative_number, default=None, metavar="DEG",
                    help="finest spacing of the sampled openings (default: 1)")
@@ -53,42 +36,18 @@ def add_calibration_options(c) -> None:
                         "(0.5 rad/s) is not certain, and let the plan use it there (default: 0, off; "
                         "its second pass takes half to once as long as the first, docs/calibration.md)")
     g.add_argument("--calib-seed", type=int, default=0, metavar="S", help="seed of the calibration trials")
-    g.add_argument("--jobs", type=_int_type(1, 1024, "--jobs"), default=None, metavar="J",
+    g.add_argument("--jobs", type=int_type(1, 1024, "--jobs"), default=None, metavar="J",
                    help="processes for the calibration (default: one per core)")
     g.add_argument("--no-cache", action="store_true",
                    help="rebuild the calibration even if a cached one fits (and do not store it)")
 
 
-def default_mu_floor(calib_error_deg: float, mu_max: float) -> float:
-    """The default lowest friction of the calibration: tan of the servo error
-    rounded up to 0.05 (below it a part slides off a palm that should be level,
-    whatever the plan does; docs/calibration.md "Limits"), at least 0.02 (a
-    frictionless part never comes to rest), at most mu_max."""
-    t = math.tan(math.radians(calib_error_deg))
-    return min(mu_max, max(0.02, math.ceil(t / 0.05 - 1e-9) * 0.05))
-
-
 def uncertainty_of(args, mu_max: float):
     """The calibration's Uncertainty from the command line."""
-    from dataclasses import replace
-
-    from plancc.calibration.core import Uncertainty
-
-    u = Uncertainty(mu=args.mu_range or (default_mu_floor(args.calib_error, mu_max), mu_max),
-                    restitution=args.restitution_range, calib_error_deg=args.calib_error,
-                    seed=args.calib_seed, slow_omega=args.calib_slow)
-    if args.calib_trials is not None:
-        u = replace(u, trials=args.calib_trials)
-    if args.calib_step is not None:
-        u = replace(u, fine_deg=args.calib_step)
-    if args.calib_coarse is not None:
-        u = replace(u, coarse_deg=args.calib_coarse)
-    elif u.coarse_deg < u.fine_deg:
-        u = replace(u, coarse_deg=u.fine_deg)
-    why = u.problem()
-    if why:
-        raise ArgumentError("plancc", "calibration options", why)
-    return u
+    return api.make_uncertainty(mu_max, mu_range=args.mu_range, restitution_range=args.restitution_range,
+                                calib_error_deg=args.calib_error, trials=args.calib_trials,
+                                fine_deg=args.calib_step, coarse_deg=args.calib_coarse,
+                                slow_omega=args.calib_slow, seed=args.calib_seed)
 
 
 def add_compile_parser(sub) -> argparse.ArgumentParser:
@@ -104,13 +63,13 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
     c.add_argument("--restitution", type=nonnegative_number, default=None,
                    help="coefficient of restitution for the speed limits (default: the part's, else 0.1)")
     c.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
-    c.add_argument("--model", choices=("calibrated", "robust", "thesis"), default="calibrated",
+    c.add_argument("--model", choices=tuple(sorted(MODELS)), default=api.DEFAULT_MODEL,
                    help="'calibrated' (default): transitions measured in the simulated rig; "
                         "'robust': the quasistatic geometric model with safety margins; "
                         "'thesis': the thesis' purely geometric model")
     c.add_argument("--settle", type=nonnegative_number, default=None, metavar="S",
                    help="homing plans: hold the loading pose S seconds before the first motion, for the "
-                        f"dropped part to slide down to the hinge (default: {DEFAULT_SETTLE:g} with the "
+                        f"dropped part to slide down to the hinge (default: {api.DEFAULT_SETTLE:g} with the "
                         "calibrated model, else 0)")
     c.add_argument("--modulo-symmetry", action="store_true",
                    help="for a symmetric part, accept any state that looks the same as the goal")
@@ -122,54 +81,18 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
     return c
 
 
-def _planner(args):
-    from dataclasses import replace
-
-    from plancc.cli.main import _load_inputs
-    from plancc.planning.planner import Planner, PlanOptions
-
-    part, rig, mu_max = _load_inputs(args)
-    _check_states(args, part)   # before a calibration of minutes, not after
-    e = args.restitution
-    if e is None:
-        e = part.restitution if part.restitution is not None else 0.1
-    if e > 1:
-        raise ArgumentError("plancc", "--restitution", f"must lie in [0, 1]: {e}")
-    opts = PlanOptions.thesis() if args.model == "thesis" else PlanOptions(model=args.model)
-    settle = args.settle if args.settle is not None else (DEFAULT_SETTLE if args.model == "calibrated" else 0.0)
-    opts = replace(opts, modulo_symmetry=args.modulo_symmetry, settle=settle)
-    if args.model != "calibrated":
-        return part, Planner(part.geometry, rig, mu_max, e, opts)
-    from plancc.calibration.core import cache_path, cached_table, stderr_progress
-
-    from plancc.mechanics.transitions import rest_states
-
-    unc = uncertainty_of(args, mu_max)
-    rests = rest_states(part.geometry)
-    table, _ = cached_table(part.geometry, rig, rests, unc, jobs=args.jobs,
-                            progress=stderr_progress(f"{part.name}: calibrating"),
-                            use_cache=not args.no_cache)
-    planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)
-    if not args.no_cache:
-        planner.calibration_file = cache_path(part.geometry, rig, rests, unc)
+def planner_of(args):
+    """(part, planner) from the compile options (plancc.api.make_planner)."""
+    part, rig, mu_max = api.load_inputs(args.part, args.rig, args.mu_max)
+    api.check_states(part, args.goal, args.start)   # before a calibration of minutes, not after
+    api.restitution_of(part, args.restitution)
+    unc = uncertainty_of(args, mu_max) if MODELS[args.model].uses_calibration else None
+    planner = api.make_planner(part, rig, mu_max, args.model, restitution=args.restitution,
+                               settle=args.settle, modulo_symmetry=args.modulo_symmetry,
+                               uncertainty=unc, jobs=args.jobs,
+                               progress=calibration_progress(f"{part.name}: calibrating"),
+                               use_cache=not args.no_cache)
     return part, planner
-
-
-def _check_states(args, part) -> None:
-    """ArgumentError when --goal or --start names no rest state of the part."""
-    from plancc.mechanics.transitions import rest_states
-
-    if getattr(args, "goal", None) is not None:
-        _state(part, args.goal, "--goal")
-    start = getattr(args, "start", "unknown")
-    if start != "unknown" and _state(part, start, "--start") not in rest_states(part.geometry):
-        raise ArgumentError("plancc", "--start", f"{start} is not a rest state of the part")
-
-
-def _state(part, text, what):
-    from plancc.formats.partfile import parse_state
-
-    return parse_state(part.geometry, text, "plancc", what, error=ArgumentError)
 
 
 def result_json(part, planner, res) -> dict:
@@ -182,7 +105,7 @@ def result_json(part, planner, res) -> dict:
         "start": "unknown" if len(res.start) > 1 else next(iter(res.start)).as_json(names),
         "reachable": res.reachable,
     }
-    if getattr(planner, "calibration_file", None):
+    if planner.calibration_file:
         d["calibration_file"] = planner.calibration_file
     if not res.reachable:
         d["reason"] = res.reason
@@ -218,7 +141,7 @@ def calibrated_outcomes(planner, step, names) -> dict:
     table = planner.calibration
     if table is None:
         return {}
-    from plancc.calibration.core import outcome_label
+    from plancc.calibration.trials import outcome_label
     from plancc.planning.search import start_palm
 
     w = step.window
@@ -244,9 +167,9 @@ def run_compile(args) -> int:
     from plancc.formats.planfile import encode_plan, plan_id
     from plancc.planning.planner import deepest_well
 
-    part, planner = _planner(args)
+    part, planner = planner_of(args)
     names = part.geometry.edge_names
-    start = None if args.start == "unknown" else _state(part, args.start, "--start")  # checked by _planner
+    start = None if args.start == "unknown" else api.parse_state(part, args.start, "--start")
 
     if args.all_goals:
         results = [planner.plan(g, start) for g in planner.rests]
@@ -254,12 +177,7 @@ def run_compile(args) -> int:
                "restitution": planner.e, "goals": [result_json(part, planner, r) for r in results],
                "reachable": sum(r.reachable for r in results), "total": len(results)}
         if args.report:
-            try:
-                with open(args.report, "w", encoding="utf-8") as f:
-                    json.dump(doc, f, indent=1)
-                    f.write("\n")
-            except OSError as e:
-                raise ArgumentError(args.report, "", f"cannot write: {e.strerror}") from None
+            write_file(args.report, json.dumps(doc, indent=1) + "\n")
         if args.json:
             print(json.dumps(doc, indent=1))
         else:
@@ -270,10 +188,10 @@ def run_compile(args) -> int:
         return 0
 
     if args.goal is not None:
-        goal = _state(part, args.goal, "--goal")
+        goal = api.parse_state(part, args.goal, "--goal")
         res = planner.plan(goal, start)
     elif part.goal is not None:
-        goal = _state(part, part.goal, "goal")
+        goal = api.parse_state(part, part.goal, "goal")
         res = planner.plan(goal, start)
     else:
         # the reachable rest state with the deepest potential well
@@ -290,11 +208,7 @@ def run_compile(args) -> int:
         raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}")
     data = encode_plan(res.plan)
     if args.output:
-        try:
-            with open(args.output, "wb") as f:
-                f.write(data)
-        except OSError as e:
-            raise ArgumentError(args.output, "", f"cannot write: {e.strerror}") from None
+        write_file(args.output, data, "wb")
     if args.json:
         print(json.dumps(result_json(part, planner, res), indent=1))
     else:

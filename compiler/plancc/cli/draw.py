@@ -13,44 +13,15 @@ from __future__ import annotations
 
 import math
 
-from plancc.cli.compile import nonnegative_number
+from plancc import api
+from plancc.cli.args import int_type, nonnegative_number
+from plancc.planning.models import model_named
 
 PICTURES = ("part", "plan", "graph", "shadows")
 
 
-def _need_matplotlib() -> None:
-    """plancc draw needs matplotlib (a dependency of the package since issue 6)."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        from plancc.errors import PlanccError
-
-        raise PlanccError("matplotlib is not installed: plancc draw needs it "
-                          "(pip install 'matplotlib>=3.7', or bash tools/setup.sh)") from None
-
-
-def _with_matplotlib(cmd):
-    def run(args) -> int:
-        _need_matplotlib()
-        return cmd(args)
-
-    return run
-
-
-def _part_and_rig(args):
-    from plancc.formats.partfile import load_part
-    from plancc.model.rig import THESIS_RIG
-    from plancc.formats.rigfile import load_rig
-
-    part = load_part(args.part)
-    rig = THESIS_RIG if getattr(args, "rig", None) is None else load_rig(args.rig)
-    return part, rig.in_units(part.units)
-
-
 def _plan(path):
-    from plancc.formats.planfile import decode_plan, read_plan_bytes
-
-    return decode_plan(read_plan_bytes(path), path)
+    return api.load_plan(path)[0]
 
 
 def _cmd_part(args) -> int:
@@ -69,7 +40,7 @@ def _cmd_plan(args) -> int:
     from plancc.draw.plan import plan_title, strip_figure
 
     picture_format(args.output)
-    part, rig = _part_and_rig(args)
+    part, rig = api.load_part_and_rig(args.part, args.rig)
     plan = _plan(args.plan)
     fig = strip_figure(plan, part.geometry, rig, part.vertices,
                        plan_title(plan, part.name, part.geometry.edge_names), args.plan, args.columns)
@@ -79,13 +50,12 @@ def _cmd_plan(args) -> int:
 
 def _cmd_graph(args) -> int:
     from plancc.mechanics.analysis import analyze
-    from plancc.cli.main import TRANSITION_MODEL, _load_inputs
     from plancc.draw.common import picture_format, save_figure
     from plancc.draw.graph import graph_figure
 
     picture_format(args.output)
-    part, rig, mu_max = _load_inputs(args)
-    a = analyze(part.geometry, rig, mu_max, model=TRANSITION_MODEL[args.model])
+    part, rig, mu_max = api.load_inputs(args.part, args.rig, args.mu_max)
+    a = analyze(part.geometry, rig, mu_max, model=model_named(args.model).transitions)
     title = (f"{part.name}: transition graph ({args.model} model, μ_max {mu_max:g}, "
              f"tilts at φ ≥ {math.degrees(rig.tilt_phi_range()[0]):.1f}°)")
     save_figure(graph_figure(a, title), args.output)
@@ -97,18 +67,17 @@ def _cmd_shadows(args) -> int:
     from plancc.draw.shadows import shadows_figure
     from plancc.errors import ArgumentError
     from plancc.plan.replay import expected_states
-    from plancc.formats.partfile import parse_state
     from plancc.plan.trajectory import waypoints
     from plancc.mechanics.transitions import rest_states
 
     picture_format(args.output)
-    part, rig = _part_and_rig(args)
+    part, rig = api.load_part_and_rig(args.part, args.rig)
     geom = part.geometry
     rests = rest_states(geom)
     if args.state:
         states = []
         for text in args.state:
-            s = parse_state(geom, text, "plancc", "--state", error=ArgumentError)
+            s = api.parse_state(part, text, "--state")
             if s not in rests:
                 raise ArgumentError("plancc", "--state", f"{text}: not a rest state (the edge is unstable)")
             if s not in states:
@@ -127,11 +96,8 @@ def _cmd_shadows(args) -> int:
     return 0
 
 
-
 def add_draw_parser(subparsers):
     """Add `draw part|plan|graph|shadows`; returns the new parser."""
-    from plancc.cli.verify import _int_type
-
     d = subparsers.add_parser("draw", help="draw a part, a plan, the transition graph or the shadows (SVG/PNG)",
                               description="Pictures as SVG or PNG, by the extension of -o "
                                           "(docs/pictures.md).")
@@ -143,7 +109,7 @@ def add_draw_parser(subparsers):
                        description="The part's outline and hull, edges by name, CG, stable edges, vertex indices.")
     p.add_argument("part", metavar="PART.json")
     p.add_argument("-o", "--output", metavar="FILE", required=True, help=out_help)
-    p.set_defaults(run=_with_matplotlib(_cmd_part))
+    p.set_defaults(run=_cmd_part)
 
     p = sub.add_parser("plan", help="a strip of cone snapshots: the loading pose and every step's end",
                        description="One panel per pose: the palms and the part in its expected state(s).")
@@ -152,8 +118,8 @@ def add_draw_parser(subparsers):
     p.add_argument("-o", "--output", metavar="FILE", required=True, help=out_help)
     p.add_argument("--rig", metavar="RIG.json", default=None,
                    help="the rig the plan was made for (default: the thesis rig)")
-    p.add_argument("--columns", type=_int_type(1, 50, "--columns"), default=5, metavar="N", help="panels per row (default 5)")
-    p.set_defaults(run=_with_matplotlib(_cmd_plan))
+    p.add_argument("--columns", type=int_type(1, 50, "--columns"), default=5, metavar="N", help="panels per row (default 5)")
+    p.set_defaults(run=_cmd_plan)
 
     p = sub.add_parser("graph", help="the transition graph (states, tilt arcs with their phi intervals)",
                        description="The transition graph of the analysis (thesis Figure 3.8).")
@@ -164,7 +130,7 @@ def add_draw_parser(subparsers):
     p.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
     p.add_argument("--model", choices=("robust", "thesis"), default="robust",
                    help="transition model, as for analyze (default: robust)")
-    p.set_defaults(run=_with_matplotlib(_cmd_graph))
+    p.set_defaults(run=_cmd_graph)
 
     p = sub.add_parser("shadows", help="the equivalence-region shadows in the (phi, beta) plane, with a plan's path",
                        description="The shadows of the rest states (thesis Figures 3.6/3.7); with a plan, its "
@@ -175,5 +141,5 @@ def add_draw_parser(subparsers):
     p.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
     p.add_argument("--state", metavar="EDGE:PALM", action="append", default=None,
                    help="draw only this rest state (repeatable; default: every rest state)")
-    p.set_defaults(run=_with_matplotlib(_cmd_shadows))
+    p.set_defaults(run=_cmd_shadows)
     return d

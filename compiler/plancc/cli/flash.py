@@ -1,12 +1,12 @@
 """`plancc flash PLAN.bin --port PORT`: upload a plan to the firmware
-(docs/protocol.md). cli.py wires it in with add_flash_parser(subparsers)."""
+(docs/protocol.md). plancc.cli.main wires it in with add_flash_parser(subparsers)."""
 
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 
+from plancc.cli.progress import Progress
 
 
 def _positive(text: str) -> float:
@@ -29,47 +29,12 @@ def _count(text: str) -> int:
     return n
 
 
-class _Progress:
-    """A progress bar on stderr: redrawn in place on a terminal, else one
-    line at the end."""
-
-    WIDTH = 30
-
-    def __init__(self, stream, quiet: bool):
-        self.stream = stream
-        self.quiet = quiet
-        self.tty = hasattr(stream, "isatty") and stream.isatty()
-        self.last = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.quiet:
-            return
-        self.last = (done, total)
-        if self.tty:
-            self.stream.write("\r" + self._bar(done, total))
-            self.stream.flush()
-
-    def _bar(self, done: int, total: int) -> str:
-        frac = done / total if total else 1.0
-        full = int(round(frac * self.WIDTH))
-        return f"uploading [{'#' * full}{'.' * (self.WIDTH - full)}] {frac * 100:5.1f}%  {done}/{total} bytes"
-
-    def finish(self) -> None:
-        if self.quiet or self.last is None:
-            return
-        if self.tty:
-            self.stream.write("\n")
-        else:
-            self.stream.write(self._bar(*self.last) + "\n")
-        self.stream.flush()
-
-
 def _cmd_flash(args) -> int:
     from plancc.device import flash
     from plancc.formats import planfile
 
     data = planfile.read_plan_bytes(args.plan)
-    progress = _Progress(sys.stderr, args.quiet)
+    progress = Progress(enabled=not args.quiet, label="uploading", unit="bytes", percent=True, plain="final")
     try:
         pid = flash.flash(data, args.port, source=args.plan, baud=args.baud, reply_timeout=args.timeout,
                           retries=args.retries, progress=progress)

@@ -1,208 +1,41 @@
 """`plancc verify PART.json PLAN.bin`: Monte-Carlo verification of a plan on
-the simulated rig (docs/cli.md, plancc.verify.core).
+the simulated rig (docs/cli.md, plancc.verify).
 
 `add_verify_parser(subparsers)` adds the sub-command; its handler returns
 the exit code. Bad arguments and files raise ArgumentError / PartError /
-RigError / PlanError (exit 2); a missing simulator or animation module
-raises MissingComponent (exit 1). The simulator is found by
-`load_backend()` (plancc.sim); the tests replace it with a fake.
+RigError / PlanError (exit 2). The simulator is found by `load_backend()`
+(plancc.sim); the tests replace it with a fake.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
 import os
-import sys
 
-from plancc.errors import EXIT_INTERNAL, ArgumentError, PlanccError, PlanError
-from plancc.verify import core as vf
+from plancc import api
+from plancc.cli.args import degrees_type, int_type, range_type, rate_type
+from plancc.cli.output import Output, cannot_write
+from plancc.cli.progress import Progress
+from plancc.errors import ArgumentError, MissingComponent, PlanError
+from plancc.verify import trials as vf
+from plancc.verify.statistics import summarize
+from plancc.verify.report import REPORT_FORMAT, REPORT_VERSION, text_report
 
 MAX_CALIB_DEG = 45.0
-REPORT_FORMAT = "plancc-verify-report"
-REPORT_VERSION = 1
-
-
-class MissingComponent(PlanccError):
-    """A module this build lacks (plancc.sim, plancc.draw). Exit code 1."""
-
-    exit_code = EXIT_INTERNAL
 
 
 def load_backend():
-    """The simulator: the plancc.sim module (interface:
-    /work/shared-notes/sim-interface.md)."""
-    try:
-        import plancc.sim as sim
-    except ModuleNotFoundError as e:
-        if e.name not in ("plancc.sim", "pymunk"):
-            raise
-        raise MissingComponent(f"plancc verify: the simulator is not available "
-                               f"(cannot import {e.name}); this build has no plancc.sim") from None
+    """The simulator (plancc.sim); the tests replace it with a fake."""
+    import plancc.sim as sim
+
     return sim
 
 
 def load_gif_writer():
-    """plancc.draw.animation.write_gif(geom, rig, trace, path)."""
-    try:
-        from plancc.draw.animation import write_gif
-    except ModuleNotFoundError as e:
-        if not (e.name or "").startswith(("plancc.draw", "matplotlib", "PIL")):
-            raise
-        raise MissingComponent(f"plancc verify: --gif needs plancc.draw.animation "
-                               f"(cannot import {e.name})") from None
-    except ImportError as e:  # the module is there but has no write_gif
-        raise MissingComponent(f"plancc verify: --gif needs plancc.draw.animation.write_gif ({e})") from None
+    """plancc.draw.animation.write_gif(geom, rig, trace, path, ...)."""
+    from plancc.draw.animation import write_gif
+
     return write_gif
-
-
-# ---------------------------------------------------------------- argument types
-
-def _range_type(hi_max=None):
-    def parse(text):
-        try:
-            return vf.parse_range(text, hi_max)
-        except ValueError as e:
-            raise argparse.ArgumentTypeError(str(e)) from None
-    return parse
-
-
-def _int_type(lo, hi, what):
-    def parse(text):
-        try:
-            x = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-        if not lo <= x <= hi:
-            raise argparse.ArgumentTypeError(f"{what} must be {lo} … {hi}: {text!r}")
-        return x
-    return parse
-
-
-def _calib_type(text):
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(x) or x < 0 or x > MAX_CALIB_DEG:
-        raise argparse.ArgumentTypeError(f"must be a number of degrees 0 … {MAX_CALIB_DEG:g}: {text!r}")
-    return x
-
-
-# ---------------------------------------------------------------- progress
-
-class Progress:
-    """Trials done, on standard error: a bar redrawn in place on a terminal,
-    otherwise one line at each further 10 %."""
-
-    def __init__(self, total: int, stream=None, enabled: bool = True, label: str = "verify"):
-        self.total = max(1, total)
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = enabled
-        self.label = label
-        try:
-            self.tty = bool(self.stream.isatty())
-        except (AttributeError, ValueError):
-            self.tty = False
-        self.base = 0
-        self.decile = 0
-
-    def __call__(self, done_in_run: int) -> None:
-        if not self.enabled:
-            return
-        done = self.base + done_in_run
-        if self.tty:
-            width = 30
-            k = width * done // self.total
-            self.stream.write(f"\r{self.label} [{'#' * k}{'.' * (width - k)}] {done}/{self.total} trials")
-            if done >= self.total:
-                self.stream.write("\n")
-            self.stream.flush()
-        else:
-            d = 10 * done // self.total
-            if d > self.decile:
-                self.decile = d
-                self.stream.write(f"{self.label}: {10 * d}% ({done}/{self.total} trials)\n")
-                self.stream.flush()
-
-    def next_run(self, done: int) -> None:
-        self.base += done
-
-
-# ---------------------------------------------------------------- the command
-
-def _pct(x: float) -> str:
-    return f"{100.0 * x:.1f}%"
-
-
-def _range_text(r) -> str:
-    return f"{r[0]:g}" if r[0] == r[1] else f"{r[0]:g}..{r[1]:g}"
-
-
-def _run_line(run: dict) -> list[str]:
-    o = run["outcomes"]
-    lo, hi = run["wilson95"]
-    wrong = ", ".join(f"{k} {v}" for k, v in run["wrong_states"].items())
-    return [
-        f"success {run['success']}/{run['trials']} = {_pct(run['success_rate'])}  "
-        f"(Wilson 95%: {_pct(lo)} .. {_pct(hi)})",
-        f"  wrong state {o['wrong_state']}" + (f" ({wrong})" if wrong else "")
-        + f", fell off {o['fell_off']}, jammed {o['jammed']}, still moving {o['moving']}",
-    ]
-
-
-def _divergence_lines(run: dict) -> list[str]:
-    lines = []
-    for s in run["steps"]:
-        if not s["first_divergences"]:
-            continue
-        tr = "; ".join(f"{t['from']} -> {t['to']} {t['count']} (expected {', '.join(t['expected'])})"
-                       for t in s["transitions"][:4])
-        more = "; …" if len(s["transitions"]) > 4 else ""
-        lines.append(f"  step {s['step']:>2} {s['kind']:<18} {s['first_divergences']:>5} trials: {tr}{more}")
-    if not lines:
-        return ["every trial stayed in the expected states at every step"]
-    head = "first step at which the part left the expected states (state before -> after):"
-    tail = []
-    if run["diverged_but_succeeded"]:
-        tail = [f"  ({run['diverged_but_succeeded']} of these trials still ended in the goal)"]
-    return [head] + lines + tail
-
-
-def text_report(doc: dict) -> str:
-    s = doc["settings"]
-    cal = ("swept: " + ", ".join(f"{m:g}" for m in vf.SWEEP_DEG) + " deg per servo, random sign"
-           if s["calib_sweep"] else f"±{s['calib_error_deg']:g} deg per servo (uniform)")
-    lines = [
-        f"{doc['part']} ({doc['plan_file']}, plan id {doc['plan_id']}): {s['trials']} trials"
-        + (" per row" if s["calib_sweep"] else "")
-        + f", start {doc['start']}, goal {', '.join(doc['goal_set'])}"
-        + (f" (modulo symmetry: {doc['goal_set_source']})" if len(doc["goal_set"]) > 1 else ""),
-        f"  mu {_range_text(s['mu'])}, e {_range_text(s['restitution'])}, calibration error {cal}, "
-        f"start position 0..1, seed {s['seed']}, {s['jobs']} job{'s' if s['jobs'] != 1 else ''}",
-    ]
-    if not s["calib_sweep"]:
-        run = doc["runs"][0]
-        lines += _run_line(run)
-        if len(run["by_start"]) > 1:
-            lines.append("  by start state: " + ", ".join(f"{k} {v['success']}/{v['trials']}"
-                                                         for k, v in sorted(run["by_start"].items())))
-        lines += _divergence_lines(run)
-    else:
-        lines += ["", "calibration error per servo (±, random sign) against success "
-                      "(thesis Tables 3.1 and 5.2):",
-                  f"{'error':>7} {'success':>9} {'ratio':>7} {'Wilson 95%':>16} {'wrong':>6} "
-                  f"{'fell off':>8} {'jammed':>6} {'moving':>6} {'1st div step':>12}"]
-        for run in doc["runs"]:
-            o = run["outcomes"]
-            lo, hi = run["wilson95"]
-            fd = "-" if run["first_divergence_step"] is None else str(run["first_divergence_step"])
-            lines.append(f"{run['calib_error_deg']:>5g}° {run['success']:>4}/{run['trials']:<4} "
-                         f"{_pct(run['success_rate']):>7} {_pct(lo) + '..' + _pct(hi):>16} "
-                         f"{o['wrong_state']:>6} {o['fell_off']:>8} {o['jammed']:>6} {o['moving']:>6} "
-                         f"{fd:>12}")
-    return "\n".join(lines) + "\n"
 
 
 GIF_FPS = 25.0
@@ -235,18 +68,13 @@ def _write_animation(write_gif, part, rig, trace, path, title):
 
 
 def run_verify(args) -> int:
-    from plancc.cli.show import _Output, _load
     from plancc.plan.replay import check_fingerprint, plan_analysis, propagate, start_set
-    from plancc.formats.partfile import load_part
-    from plancc.model.rig import THESIS_RIG
-    from plancc.formats.rigfile import load_rig
 
     if args.calib_sweep and args.calib_error is not None:
         raise ArgumentError("plancc", "--calib-sweep",
                             "sets the calibration error itself (0, 2, 5, 8, 11 deg); leave out --calib-error")
-    part = load_part(args.part)
-    rig = (THESIS_RIG if args.rig is None else load_rig(args.rig)).in_units(part.units)
-    plan, pid = _load(args.plan)
+    part, rig = api.load_part_and_rig(args.part, args.rig)
+    plan, pid = api.load_plan(args.plan)
     if plan.edge_count != part.geometry.n:
         raise PlanError(args.plan, "header", f"the plan is for a part with {plan.edge_count} hull edges, "
                             f"{args.part} has {part.geometry.n}: not the part it was made for")
@@ -263,7 +91,8 @@ def run_verify(args) -> int:
 
     model = "thesis" if plan.thesis_model else "robust"
     if args.calibration is not None:
-        from plancc.calibration.core import CalibratedAnalysis, load_table
+        from plancc.calibration.motions import CalibratedAnalysis
+        from plancc.calibration.table import load_table
         from plancc.mechanics.transitions import rest_states
 
         try:
@@ -291,7 +120,7 @@ def run_verify(args) -> int:
         if write_gif is not None and first_trace is None:
             first_trace = results[0].trace
         run = {"calib_error_deg": m, "calib_mode": mode}
-        run.update(vf.summarize(setup, params, results, trial_list=args.json))
+        run.update(summarize(setup, params, results, trial_list=args.json))
         runs.append(run)
 
     doc = {
@@ -328,16 +157,14 @@ def run_verify(args) -> int:
             _write_animation(write_gif, part, rig, first_trace, args.gif,
                              f"{part.name}, trial 0")
         except OSError as ex:
-            raise ArgumentError(args.gif, "", f"cannot write: {ex.strerror or ex}") from None
-    with _Output(args.output) as out:
+            raise cannot_write(args.gif, ex) from None
+    with Output(args.output) as out:
         out.write(text)
     return 0
 
 
 def add_verify_parser(subparsers):
     """Add `verify PART.json PLAN.bin [options]`; returns the new parser."""
-    from plancc.cli.show import _rate
-
     p = subparsers.add_parser(
         "verify", help="Monte-Carlo test of a plan on the simulated rig",
         description="Run the plan's trajectory on the simulated rig many times (random start state, "
@@ -346,13 +173,13 @@ def add_verify_parser(subparsers):
     p.add_argument("part", metavar="PART.json", help="the part the plan was made for")
     p.add_argument("plan", metavar="PLAN.bin")
     p.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
-    p.add_argument("--trials", type=_int_type(1, vf.MAX_TRIALS, "--trials"), default=vf.DEFAULT_TRIALS,
+    p.add_argument("--trials", type=int_type(1, vf.MAX_TRIALS, "--trials"), default=vf.DEFAULT_TRIALS,
                    help=f"Monte-Carlo trials (per row with --calib-sweep; default {vf.DEFAULT_TRIALS})")
-    p.add_argument("--mu", type=_range_type(), default=None, metavar="LO..HI",
+    p.add_argument("--mu", type=range_type(), default=None, metavar="LO..HI",
                    help=f"friction coefficient range, uniform (default {vf.DEFAULT_MU_LO:g}..the plan's mu_max)")
-    p.add_argument("--restitution", type=_range_type(1.0), default=None, metavar="LO..HI",
+    p.add_argument("--restitution", type=range_type(1.0), default=None, metavar="LO..HI",
                    help="restitution range, uniform, within 0..1 (default %g..%g)" % vf.DEFAULT_RESTITUTION)
-    p.add_argument("--calib-error", type=_calib_type, default=None, metavar="DEG",
+    p.add_argument("--calib-error", type=degrees_type(MAX_CALIB_DEG), default=None, metavar="DEG",
                    help=f"per-servo constant angle error, uniform in ±DEG, each servo independently "
                         f"(default {vf.DEFAULT_CALIB_DEG:g})")
     p.add_argument("--calib-sweep", action="store_true",
@@ -364,11 +191,11 @@ def add_verify_parser(subparsers):
     p.add_argument("--modulo-symmetry", action="store_true",
                    help="count every state that looks the same as the goal as success "
                         "(inferred from the plan when it was compiled so)")
-    p.add_argument("--seed", type=_int_type(0, 2**63 - 1, "--seed"), default=0,
+    p.add_argument("--seed", type=int_type(0, 2**63 - 1, "--seed"), default=0,
                    help="random seed; the result does not depend on --jobs (default 0)")
-    p.add_argument("--jobs", type=_int_type(1, 1024, "--jobs"), default=None,
+    p.add_argument("--jobs", type=int_type(1, 1024, "--jobs"), default=None,
                    help="worker processes (default: the number of CPUs)")
-    p.add_argument("--rate", type=_rate, default=vf.DEFAULT_RATE_HZ, metavar="HZ",
+    p.add_argument("--rate", type=rate_type, default=vf.DEFAULT_RATE_HZ, metavar="HZ",
                    help=f"trajectory samples per second given to the simulator (default {vf.DEFAULT_RATE_HZ:g})")
     p.add_argument("--json", action="store_true", help="print the JSON report (docs/cli.md) instead of text")
     p.add_argument("--gif", metavar="FILE", default=None,

@@ -1,5 +1,5 @@
 """An animated GIF of one simulated run (docs/pictures.md): the palms and the
-part at every row of a simulator trace (shared-notes/sim-interface.md).
+part at every row of a simulator trace (docs/simulation.md, "Interface").
 
     write_gif(geom, rig, trace, path, fps=25)
 

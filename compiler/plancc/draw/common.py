@@ -1,7 +1,7 @@
 """What every picture shares: the output format, figures without pyplot, the
 palms at (psi_L, psi_R) and the part at a pose (docs/pictures.md).
 
-Poses follow the simulator's trace convention (shared-notes/sim-interface.md):
+Poses follow the simulator's trace convention (docs/simulation.md, "Interface"):
 a pose is (x, y, theta) and a point p of the part file's frame is drawn at
 R(theta) @ (p - geom.cg) + (x, y), world frame (hinge at the origin,
 gravity -y, the part's units).

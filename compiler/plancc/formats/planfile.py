@@ -6,6 +6,10 @@ All checks are done on the integers stored in the file, so the encoder
 and the decoder accept exactly the same files, and the firmware can repeat
 the checks without floating point.
 
+Longer than 400 lines: one format, one module. The encoder, the decoder and
+the checks of every field stay side by side, so the byte layout is written
+in one place only.
+
 Quantisation: a value x is stored as the integer nearest to x * scale,
 halves rounded away from zero (`quantise`), with scale 10**4 for angles,
 friction and restitution, 10**3 for palm speeds and the acceleration,

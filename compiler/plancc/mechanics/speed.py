@@ -7,8 +7,9 @@ Two bounds per tilt:
   barrier out of the target state;
 - the centrifugal bound (§6.2, eq. 6.21-6.23): the part, treated as a point
   mass on the rotating palm, must not slide off a palm of the rig's length.
-Both are pure functions; the planner takes the smaller one, capped by the
-rig's top speed.
+The formulas are pure functions; `tilt_impact_limit` and
+`centrifugal_limit` apply them to one tilt of a part. The planner takes the
+smaller bound, capped by the rig's top speed.
 """
 
 from __future__ import annotations
@@ -17,6 +18,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from plancc.mechanics.regions import ShadowCache
+from plancc.mechanics.stability import edge_support
+from plancc.mechanics.tilting import Tilter
+from plancc.model.geometry import PartGeometry, mirror_edge, resting_frame
+from plancc.model.rig import Rig
+from plancc.model.states import LEFT, State
 
 
 def retained_fraction(cos_alpha: float, e: float) -> float:
@@ -153,3 +161,91 @@ def point_mass_tilt(phi: float, omega: float, q0: float, mu: float, e: float, g:
         t += dt
         max2 = max(max2, q2)
     return SlideResult(max1, max2, q2, False)
+
+
+# --- the bounds of one tilt ------------------------------------------------------
+
+def impact_cos_alpha_of(geom: PartGeometry, state: State) -> float:
+    """cos alpha of the impact that lands the part on the edge of `state`: it
+    pivots on one end of the edge while the other strikes the palm; the
+    smaller of the two choices (the one that keeps more energy)."""
+    n = geom.n
+    rr = resting_frame(geom.hull, geom.cg, state.edge)
+    pa, pb = rr[state.edge], rr[(state.edge + 1) % n]
+    up = np.array([0.0, 1.0])
+    return min(impact_cos_alpha(np.zeros(2), pa, pb, up, geom.rho),
+               impact_cos_alpha(np.zeros(2), pb, pa, up, geom.rho))
+
+
+def tilt_impact_limit(tilter: Tilter, state: State, phi: float, e: float, g: float) -> float:
+    """Impact-energy bound (generalised eq. 6.11) of the tilt from `state` at
+    phi; 0.0 when no palm speed is safe.
+
+    For each fall on the way, the energy when stability is lost is the
+    potential there plus what the palm gave the part, (r^2 + rho^2) w^2 / 2;
+    after the first impact at the rest pose it keeps pK of its kinetic
+    energy, and it must stay below the potential barrier out of the rest pose
+    in the direction it was turning (all at the cone pose where it fell).
+    A fall whose overshoot would not change where the tilt ends (the part
+    rolls on to a pose the rest of the tilt brings it to anyway) does not
+    limit the speed; one whose overshoot changes the outcome and has no
+    positive bound makes the tilt unsafe.
+    """
+    geom = tilter.geom
+    result = tilter.outcome(state, phi)
+    limit = math.inf
+    for i, fall in enumerate(result.falls):
+        e_from, e_to, barrier, r2 = tilter.well(fall, phi)
+        ca = impact_cos_alpha_of(geom, fall.to)
+        w = impact_speed_limit(ca, e, e_from, e_to, barrier, r2, geom.rho ** 2, g)
+        if w >= limit:
+            continue
+        try:
+            alt = tilter.outcome(state, phi, overshoot=i)
+        except ArithmeticError:
+            alt = None
+        if alt is not None and alt.state == result.state and alt.sliding == result.sliding:
+            continue  # overshooting this fall is harmless
+        limit = w
+    return limit
+
+
+@dataclass(frozen=True)
+class TiltGeometry:
+    q0: float  # CG distance from the hinge along the resting palm before the tilt
+
+
+def tilt_geometry(geom: PartGeometry, shadows: ShadowCache, state: State, phi: float) -> TiltGeometry:
+    """Where the part sits on its palm before a tilt: touching the other palm."""
+    if state.palm == LEFT:
+        g, edge = geom, state.edge
+    else:
+        g, edge = shadows.mirror, mirror_edge(geom.n, state.edge)
+    r = resting_frame(g.hull, g.cg, edge)
+    h = edge_support(g).h[edge]
+    nrm = np.array([math.sin(phi), math.cos(phi)])
+    k = int(np.argmax(r @ nrm))
+    # the hinge: where the resting palm (y = -h) meets the far palm (p . n = r_k . n)
+    return TiltGeometry(q0=(float(r[k] @ nrm) + h * math.cos(phi)) / math.sin(phi))
+
+
+def centrifugal_limit(tg: TiltGeometry, geom: PartGeometry, phi: float, rig: Rig,
+                      mu: float, e: float, min_speed: float, _cache: dict | None = None) -> float:
+    """Largest palm speed (from rig.omega_max down in 15 % steps) at which the
+    part, as a point mass carried through the tilt (eq. 6.23), stays on palms
+    of the rig's length with its whole size; min_speed if none does."""
+    key = (round(phi, 6), round(tg.q0, 6), round(mu, 6), round(e, 6))
+    if _cache is not None and key in _cache:
+        return _cache[key]
+    room = rig.palm_length - geom.size
+    w = rig.omega_max
+    out = min_speed
+    while w >= min_speed:
+        res = point_mass_tilt(phi, -w, max(tg.q0, 0.0), mu, e, rig.gravity, wait=1.0, dt=1e-3)
+        if res.max_out_first <= room and res.max_out_second <= room:
+            out = w
+            break
+        w *= 0.85
+    if _cache is not None:
+        _cache[key] = out
+    return out

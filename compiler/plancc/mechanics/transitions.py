@@ -251,7 +251,7 @@ class Motion:
     it may end in; a state missing from it cannot make this motion (a
     forbidden sliding transfer, or the rig cuts its band). `omega`: the palm
     speed the action holds at and below (None: any the speed limits allow;
-    a calibrated slower speed, plancc.calibration.core)."""
+    a calibrated slower speed, plancc.calibration.motions)."""
 
     direction: str
     phi_lo: float

@@ -85,7 +85,7 @@ class SetSearch:
         self.choose = choose
         self.rig_phi_lo = rig_phi_lo
         # per (direction, speed): motions sorted by phi, each as (lo, hi, {bit: outcome mask});
-        # a speed (Motion.omega) other than None is a slower one (plancc.calibration.core)
+        # a speed (Motion.omega) other than None is a slower one (plancc.calibration.motions)
         self.by_dir: dict[tuple, list[tuple[float, float, dict[int, int]]]] = {}
         speeds = [None] + sorted({m.omega for m in motions if m.omega is not None}, reverse=True)
         for d, omega in itertools.product(("cw", "ccw"), speeds):

@@ -1,7 +1,8 @@
-"""The simulated two-palm rig (issue 6): a pymunk (Chipmunk 2D) model of the
-palms and the part that runs a sampled trajectory and says where the part
-ended. Interface: /work/shared-notes/sim-interface.md; model, thresholds and
-validation: docs/simulation.md.
+"""The simulated two-palm rig: a pymunk (Chipmunk 2D) model of the palms and
+the part that runs a sampled trajectory and says where the part ended
+(`simulate`), the one classifier of its states (`classify`) and the one
+process pool for batches of trials (`pool`). Interface, model, thresholds
+and validation: docs/simulation.md.
 
     from plancc.sim import Physics, Outcome, simulate, tilt_samples, OUTCOME_KINDS
 """

@@ -1,5 +1,4 @@
-"""The public data types of the simulated rig (docs/simulation.md;
-/work/shared-notes/sim-interface.md is the agreed interface)."""
+"""The public data types of the simulated rig (docs/simulation.md, "Interface")."""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""Helpers of the end-to-end tests (conftest.py has the fixtures): the host
-build of the firmware on a pseudo-terminal, and a terminal on it."""
+"""The host build of the firmware (boards/host) driven from Python: build it,
+run it on a pseudo-terminal (a power cycle is a restart), and a line
+terminal on its console. The end-to-end tests (tests/e2e) and the demo
+(tools/demo.py) use it; it needs a checkout (the CMake build in build/)."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import subprocess
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]   # the checkout: compiler/plancc/device/host.py
 HOST = Path(os.environ.get("PALM_HOST_BINARY", ROOT / "build" / "palmorient-host"))
 
 

@@ -1,10 +1,10 @@
 """Monte-Carlo verification of a plan on the simulated rig (`plancc verify`,
-docs/cli.md).
+docs/cli.md): the trials. plancc.verify.statistics aggregates them,
+plancc.verify.report prints the report.
 
 The plan's exact trajectory (the decoded plan.bin sampled by
 plancc.plan.trajectory.sample, what the firmware executes) is run through the
-simulator (plancc.sim, docs/simulation.md, interface in
-/work/shared-notes/sim-interface.md) many times, each trial with its own
+simulator (plancc.sim, docs/simulation.md) many times, each trial with its own
 
 - start state: uniform over the plan's start set (its start state, or for a
   homing plan every rest state on either palm: plancc.plan.replay.start_set);
@@ -27,14 +27,13 @@ default). The tests pass fakes.
 
 Per-step diagnosis: every trial is simulated with record=True; at the end of
 each step's dwell the trace row at or just before that time is classified
-(`classify_pose`: which hull edge lies flat on which palm) and compared with
+(plancc.sim.classify.pose_state: which hull edge lies flat on which palm) and compared with
 the states the plan's own model expects after that step from the plan's
 start set (plancc.plan.replay.propagate; `expected_after_steps`). The first step whose observed state
 is not an expected one is the trial's first divergence; the report counts,
 per step, the transitions (state before -> state after) that went wrong
-there. plancc.sim classifies only the final outcome, so this module has its
-own classifier for intermediate poses (the final step uses the simulator's
-outcome).
+there. Intermediate poses and the final outcome are classified by the same
+classifier (plancc.sim.classify), at its IN_MOTION and AT_REST strictness.
 """
 
 from __future__ import annotations
@@ -46,63 +45,31 @@ from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 
-from plancc.plan import trajectory as tr
 from plancc.errors import PlanccError
-from plancc.model.states import LEFT, RIGHT, State
+from plancc.model.states import State
+from plancc.plan import trajectory as tr
+from plancc.sim.classify import moved_little, pose_state
+from plancc.sim.pool import TrialPool
 
 DEFAULT_RATE_HZ = 200.0        # trajectory samples per second handed to the simulator
 DEFAULT_TRIALS = 100
 DEFAULT_MU_LO = 0.02           # mu = 0 never comes to rest in a rigid-body engine
 DEFAULT_RESTITUTION = (0.0, 0.3)
-DEFAULT_CALIB_DEG = 5.0        # the issue asks for results at +-5 deg
+DEFAULT_CALIB_DEG = 5.0        # the declared servo error (docs/calibration.md)
 SWEEP_DEG = (0.0, 2.0, 5.0, 8.0, 11.0)  # thesis Tables 3.1/5.2: RMS errors 0 ... ~11 deg
 RECORD_EVERY = 0.02            # s between trace rows (the step classification's resolution)
-WILSON_Z = 1.959963984540054   # the 97.5 % normal quantile: a two-sided 95 % interval
 MAX_TRIALS = 1_000_000
 
 # Columns of the per-trial uniform matrix.
 U_START, U_POS, U_MU, U_E, U_CAL_L, U_CAL_R, U_SEED = range(7)
 UNIFORMS = 7
 
-# Outcome classes of a trial, in report order.
-SUCCESS, WRONG_STATE = "success", "wrong_state"
-CLASSES = (SUCCESS, WRONG_STATE, "fell_off", "jammed", "moving")
 # Intermediate observations that are no state (not lying flat on one edge of one palm):
 # still moving, or still (wedged, on a vertex, caught in the gap). The same words as
 # plancc.sim's outcome kinds, meaning "at that moment".
 MOVING, JAMMED = "moving", "jammed"
 
 CALIB_MODES = ("uniform", "sign")
-
-# Pose classifier tolerances, relative to the part's size (largest CG-vertex distance):
-# both ends of the resting edge within POSE_HEIGHT_TOL of the palm's surface line,
-# the edge within POSE_ANGLE_TOL of parallel to it.
-POSE_HEIGHT_TOL = 0.05
-POSE_ANGLE_TOL = math.radians(8.0)
-# A pose that is no state counts as still (JAMMED) if between the two trace rows
-# before the step's end the CG moved slower than POSE_STILL_V * sqrt(g S) and the
-# part turned slower than POSE_STILL_W * sqrt(g / S) (S the part's size).
-POSE_STILL_V = 0.02
-POSE_STILL_W = 0.02
-
-
-# ---------------------------------------------------------------- statistics
-
-def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float]:
-    """The Wilson score interval for a binomial proportion (95 % by default):
-    the p with |p_hat - p| <= z sqrt(p (1 - p) / n)."""
-    if n <= 0:
-        raise ValueError("no trials")
-    if not 0 <= successes <= n:
-        raise ValueError(f"successes {successes} not in 0 … {n}")
-    p = successes / n
-    z2 = z * z
-    den = 1.0 + z2 / n
-    centre = (p + z2 / (2.0 * n)) / den
-    half = z / den * math.sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n))
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return lo, hi
 
 
 def parse_range(text: str, hi_max: float | None = None) -> tuple[float, float]:
@@ -219,7 +186,7 @@ def make_setup(plan, geom, rig, rate_hz: float = DEFAULT_RATE_HZ, goal_set=None,
 
     a = plan_analysis(plan, geom, rig) if analysis is None else analysis
     starts = start_set(plan, geom)
-    from plancc.calibration.core import CalibratedAnalysis
+    from plancc.calibration.motions import CalibratedAnalysis
 
     released = isinstance(a, CalibratedAnalysis)   # its outcomes are after the release
     expected = {s: expected_after_steps(plan, propagate(plan, a, starts), released) for s in starts}
@@ -280,65 +247,12 @@ def goal_set_of(plan, geom, final_expected, modulo_symmetry: bool = False) -> tu
     return frozenset([plan.goal]), "goal"
 
 
-# ---------------------------------------------------------------- classification
-
-def classify_pose(geom, rig, row) -> State | None:
-    """The state of a trace row (t, psi_left, psi_right, x, y, theta): the hull
-    edge that lies flat on a palm (both ends within POSE_HEIGHT_TOL x size of
-    the palm's surface, the edge within POSE_ANGLE_TOL of parallel, and
-    overlapping the palm's segment from hinge_gap/2 to palm_length), or None
-    if no edge does, or edges on both palms do (wedged)."""
-    _t, psi_l, psi_r, x, y, theta = (float(v) for v in row[:6])
-    hull = np.asarray(geom.hull, dtype=float)
-    c, s = math.cos(theta), math.sin(theta)
-    w = (hull - geom.cg) @ np.array([[c, s], [-s, c]]) + (x, y)   # R(theta) p, row-wise
-    n = len(hull)
-    size = geom.size
-    tol = POSE_HEIGHT_TOL * size
-    found = []
-    for palm, psi in ((LEFT, psi_l), (RIGHT, psi_r)):
-        u = np.array([math.cos(psi), math.sin(psi)])
-        # inward (part-side) normal: the left palm's direction turned clockwise,
-        # the right palm's counterclockwise
-        nrm = np.array([u[1], -u[0]]) if palm == LEFT else np.array([-u[1], u[0]])
-        h = w @ nrm
-        a = w @ u
-        best = None
-        for i in range(n):
-            j = (i + 1) % n
-            if abs(h[i]) > tol or abs(h[j]) > tol:
-                continue
-            if max(a[i], a[j]) < rig.hinge_gap / 2.0 - tol or min(a[i], a[j]) > rig.palm_length + tol:
-                continue
-            d = w[j] - w[i]
-            length = math.hypot(d[0], d[1])
-            ang = abs(math.asin(max(-1.0, min(1.0, (h[j] - h[i]) / length)))) if length > 0 else math.pi
-            if ang > POSE_ANGLE_TOL:
-                continue
-            if best is None or ang < best[0]:
-                best = (ang, i)
-        if best is not None:
-            found.append(State(best[1], palm))
-    return found[0] if len(found) == 1 else None
-
-
-def still(geom, rig, row0, row1) -> bool:
-    """Whether the part hardly moved between two trace rows (POSE_STILL_V, _W)."""
-    dt = float(row1[0] - row0[0])
-    if dt <= 0:
-        return False
-    s, g = geom.size, rig.gravity
-    v = math.hypot(float(row1[3] - row0[3]), float(row1[4] - row0[4])) / dt
-    w = abs(float(row1[5] - row0[5])) / dt
-    return v < POSE_STILL_V * math.sqrt(g * s) and w < POSE_STILL_W * math.sqrt(g / s)
-
-
 def observe_steps(setup: Setup, outcome) -> tuple:
     """Per step what the part was doing at the end of the step's dwell (the
     last trace row at or before it): the State whose edge lies flat on its
-    palm (classify_pose: geometric, so the part may also lean on the other
-    palm, as in the thesis' equivalence regions); if none, MOVING or JAMMED
-    (`still`); once the simulation has ended (the part fell off), the
+    palm (plancc.sim.classify.pose_state, IN_MOTION: geometric, so the part
+    may also lean on the other palm, as in the thesis' equivalence regions);
+    if none, MOVING or JAMMED (plancc.sim.classify.moved_little); once the simulation has ended (the part fell off), the
     outcome's kind. The last step is the simulator's final outcome."""
     trace = outcome.trace
     out = []
@@ -349,14 +263,12 @@ def observe_steps(setup: Setup, outcome) -> tuple:
             continue
         k = int(np.searchsorted(trace[:, 0], t + 1e-9, side="right")) - 1
         k = max(k, 0)
-        st = classify_pose(setup.geom, setup.rig, trace[k])
+        st = pose_state(setup.geom, setup.rig, trace[k])
         if st is None:
-            st = JAMMED if k > 0 and still(setup.geom, setup.rig, trace[k - 1], trace[k]) else MOVING
+            st = JAMMED if k > 0 and moved_little(setup.geom, setup.rig, trace[k - 1], trace[k]) else MOVING
         out.append(st)
     return tuple(out)
 
-
-# ---------------------------------------------------------------- running
 
 class TrialFailed(PlanccError):
     """The simulator raised an exception in a trial (a bug there or here). The
@@ -381,28 +293,10 @@ def run_trial(setup: Setup, p: TrialParams, backend, keep_trace: bool = False) -
                        o.trace if keep_trace else None)
 
 
-_WORKER: dict = {}
-
-
-def _worker_init(setup, backend):
-    import signal
-
-    # Ctrl-C is the parent's to handle: it stops the pool (terminates the workers)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _WORKER["setup"], _WORKER["backend"] = setup, backend
-
-
-def _worker_run(task):
+def _run_chunk(context, task):
+    setup, backend = context
     chunk, keep_first = task
-    setup, backend = _WORKER["setup"], _WORKER["backend"]
     return [run_trial(setup, p, backend, keep_trace=keep_first and p.index == 0) for p in chunk]
-
-
-def _mp_context():
-    import multiprocessing as mp
-
-    # fork: the setup and the backend (possibly a test's fake) are inherited, not pickled
-    return mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
 
 
 def run_trials(setup: Setup, params: Sequence[TrialParams], backend, jobs: int | None = None,
@@ -426,123 +320,12 @@ def run_trials(setup: Setup, params: Sequence[TrialParams], backend, jobs: int |
         return results
     size = max(1, math.ceil(len(params) / (jobs * 20)))
     tasks = [(params[i:i + size], keep_first_trace) for i in range(0, len(params), size)]
-    with _mp_context().Pool(jobs, initializer=_worker_init, initargs=(setup, backend)) as pool:
+    with TrialPool(_run_chunk, (setup, backend), jobs) as pool:
         # leaving the block terminates the workers, also on an exception
-        for chunk in pool.imap_unordered(_worker_run, tasks):
+        for chunk in pool.map(tasks, ordered=False):
             for r in chunk:
                 results[pos[r.index]] = r
                 done += 1
             if progress:
                 progress(done)
     return results
-
-
-# ---------------------------------------------------------------- aggregation
-
-def trial_class(r: TrialResult, goal_set) -> str:
-    if r.kind == "rest":
-        return SUCCESS if r.state in goal_set else WRONG_STATE
-    return r.kind
-
-
-def first_divergence(observed: Sequence, expected: Sequence[frozenset]) -> int | None:
-    """Index (from 0) of the first step whose observation is not an expected
-    state (explain.UNMODELLED in the expected set matches anything), or None."""
-    from plancc.plan.replay import UNMODELLED
-
-    for i, (o, e) in enumerate(zip(observed, expected)):
-        if UNMODELLED in e:
-            continue
-        if o not in e:
-            return i
-    return None
-
-
-def _label(x, names) -> str:
-    if isinstance(x, State):
-        return x.label(names)
-    return str(x)
-
-
-def _labels(states, names) -> list[str]:
-    return [s.label(names) if s.edge >= 0 else "?" for s in sorted(states)]
-
-
-def summarize(setup: Setup, params: Sequence[TrialParams], results: Sequence[TrialResult],
-              trial_list: bool = True) -> dict:
-    """The report of one Monte-Carlo run (docs/cli.md, "plancc verify"): the
-    counts, the success rate and its Wilson interval, the per-start success,
-    the per-step first divergences and, with `trial_list`, every trial."""
-    names = setup.geom.edge_names
-    n = len(results)
-    counts = {c: 0 for c in CLASSES}
-    wrong: dict[str, int] = {}
-    by_start: dict[str, dict] = {}
-    nsteps = len(setup.step_ends)
-    div_count = [0] * nsteps
-    div_trans: list[dict] = [{} for _ in range(nsteps)]
-    recovered = 0
-    trials = []
-    for p, r in zip(params, results):
-        assert p.index == r.index, "results out of order"
-        c = trial_class(r, setup.goal_set)
-        counts[c] += 1
-        if c == WRONG_STATE:
-            lab = r.state.label(names)
-            wrong[lab] = wrong.get(lab, 0) + 1
-        b = by_start.setdefault(p.start.label(names), {"trials": 0, "success": 0})
-        b["trials"] += 1
-        b["success"] += c == SUCCESS
-        exp = setup.expected[p.start]
-        k = first_divergence(r.observed, exp)
-        if k is not None:
-            div_count[k] += 1
-            before = p.start if k == 0 else r.observed[k - 1]
-            key = (_label(before, names), _label(r.observed[k], names))
-            ent = div_trans[k].setdefault(key, [0, set()])
-            ent[0] += 1
-            ent[1] |= exp[k]
-            if c == SUCCESS:
-                recovered += 1
-        if trial_list:
-            trials.append({
-                "index": p.index, "start": p.start.label(names), "start_pos": p.start_pos,
-                "mu": p.mu, "restitution": p.restitution,
-                "calib_error_deg": [math.degrees(p.calib_error[0]), math.degrees(p.calib_error[1])],
-                "outcome": c, "state": None if r.state is None else r.state.label(names),
-                "t_end": r.t_end,
-                "first_divergence_step": None if k is None else k + 1,
-                "observed": [_label(o, names) for o in r.observed],
-            })
-    # the expected sets over the starts that were tried
-    tried = sorted({p.start for p in params})
-    steps = []
-    for i in range(nsteps):
-        exp_i = sorted(set().union(*(setup.expected[s][i] for s in tried))) if tried else []
-        steps.append({
-            "step": i + 1, "kind": setup.step_kinds[i], "t_end": setup.step_ends[i],
-            "expected": _labels(exp_i, names),
-            "first_divergences": div_count[i],
-            "transitions": [{"from": a, "to": b, "count": m, "expected": _labels(ex, names)}
-                            for (a, b), (m, ex) in sorted(div_trans[i].items(),
-                                                          key=lambda kv: (-kv[1][0], kv[0]))],
-        })
-    ok = counts[SUCCESS]
-    lo, hi = wilson_interval(ok, n) if n else (0.0, 1.0)
-    first = next((s["step"] for s in steps if s["first_divergences"]), None)
-    doc = {
-        "trials": n,
-        "success": ok,
-        "success_rate": ok / n if n else 0.0,
-        "wilson95": [lo, hi],
-        "outcomes": counts,
-        "wrong_states": dict(sorted(wrong.items(), key=lambda kv: (-kv[1], kv[0]))),
-        "by_start": by_start,
-        "diverged": sum(div_count),
-        "diverged_but_succeeded": recovered,
-        "first_divergence_step": first,
-        "steps": steps,
-    }
-    if trial_list:
-        doc["trial_list"] = trials
-    return doc

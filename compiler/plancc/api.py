@@ -1,0 +1,152 @@
+"""The public API: loading a part and a rig, the planning defaults, and a
+planner built the way `plancc compile` builds it. The CLI, the tools and the
+tests go through here; the CLI only parses arguments and prints.
+
+    >>> from plancc.api import load_inputs, make_planner, parse_state
+    >>> part, rig, mu_max = load_inputs("parts/house.json")
+    >>> planner = make_planner(part, rig, mu_max, model="thesis")
+    >>> planner.plan(parse_state(part, "a:left")).reachable
+    True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from plancc.errors import ArgumentError
+
+DEFAULT_MU_MAX = 0.2         # the thesis' air table (§5.2.1)
+DEFAULT_RESTITUTION = 0.1    # for the speed limits, when the part gives none
+DEFAULT_SETTLE = 2.0         # s at the loading pose before a calibrated homing plan's first motion
+DEFAULT_MODEL = "calibrated"
+
+
+def load_part_and_rig(part_path, rig_path=None):
+    """(part, rig): the part file, and the rig file (default: the thesis rig)
+    in the part's units."""
+    from plancc.formats.partfile import load_part
+    from plancc.formats.rigfile import load_rig
+    from plancc.model.rig import THESIS_RIG
+
+    part = load_part(part_path)
+    rig = THESIS_RIG if rig_path is None else load_rig(rig_path)
+    return part, rig.in_units(part.units)
+
+
+def load_inputs(part_path, rig_path=None, mu_max=None):
+    """(part, rig, mu_max): as load_part_and_rig, and the friction bound
+    (given, else the part's, else DEFAULT_MU_MAX)."""
+    part, rig = load_part_and_rig(part_path, rig_path)
+    if mu_max is None:
+        mu_max = part.mu_max if part.mu_max is not None else DEFAULT_MU_MAX
+    return part, rig, mu_max
+
+
+def load_plan(path):
+    """(plan, plan id) of a plan file; PlanError naming the file when it is bad."""
+    from plancc.formats.planfile import decode_plan, plan_id, read_plan_bytes
+
+    data = read_plan_bytes(path)
+    return decode_plan(data, path), plan_id(data)
+
+
+def parse_state(part, text: str, what: str = "state", error=ArgumentError):
+    """The rest state 'EDGE:PALM' names (edge by name or index)."""
+    from plancc.formats.partfile import parse_state as parse
+
+    return parse(part.geometry, text, "plancc", what, error=error)
+
+
+def check_states(part, goal: str | None, start: str | None) -> None:
+    """ArgumentError when goal or start (text, 'unknown' for start) names no
+    rest state of the part: checked before a calibration of minutes."""
+    from plancc.mechanics.transitions import rest_states
+
+    if goal is not None:
+        parse_state(part, goal, "--goal")
+    if start not in (None, "unknown") and parse_state(part, start, "--start") not in rest_states(part.geometry):
+        raise ArgumentError("plancc", "--start", f"{start} is not a rest state of the part")
+
+
+def default_mu_floor(calib_error_deg: float, mu_max: float) -> float:
+    """The default lowest friction of the calibration: tan of the servo error
+    rounded up to 0.05 (below it a part slides off a palm that should be level,
+    whatever the plan does; docs/calibration.md "Limits"), at least 0.02 (a
+    frictionless part never comes to rest), at most mu_max."""
+    t = math.tan(math.radians(calib_error_deg))
+    return min(mu_max, max(0.02, math.ceil(t / 0.05 - 1e-9) * 0.05))
+
+
+def make_uncertainty(mu_max: float, *, mu_range=None, restitution_range=(0.0, 0.3),
+                     calib_error_deg: float = 5.0, trials: int | None = None,
+                     fine_deg: float | None = None, coarse_deg: float | None = None,
+                     slow_omega: float = 0.0, seed: int = 0):
+    """The calibration's Uncertainty (docs/calibration.md); None options keep
+    the defaults. ArgumentError when it cannot be used."""
+    from plancc.calibration.uncertainty import Uncertainty
+
+    u = Uncertainty(mu=mu_range or (default_mu_floor(calib_error_deg, mu_max), mu_max),
+                    restitution=restitution_range, calib_error_deg=calib_error_deg,
+                    seed=seed, slow_omega=slow_omega)
+    if trials is not None:
+        u = replace(u, trials=trials)
+    if fine_deg is not None:
+        u = replace(u, fine_deg=fine_deg)
+    if coarse_deg is not None:
+        u = replace(u, coarse_deg=coarse_deg)
+    elif u.coarse_deg < u.fine_deg:
+        u = replace(u, coarse_deg=u.fine_deg)
+    why = u.problem()
+    if why:
+        raise ArgumentError("plancc", "calibration options", why)
+    return u
+
+
+def restitution_of(part, restitution: float | None = None) -> float:
+    """The restitution for the speed limits: given, else the part's, else
+    DEFAULT_RESTITUTION; ArgumentError above 1."""
+    e = restitution
+    if e is None:
+        e = part.restitution if part.restitution is not None else DEFAULT_RESTITUTION
+    if e > 1:
+        raise ArgumentError("plancc", "--restitution", f"must lie in [0, 1]: {e}")
+    return e
+
+
+def plan_options(model: str = DEFAULT_MODEL, *, modulo_symmetry: bool = False, settle: float | None = None):
+    """The PlanOptions of a model: the thesis' own for "thesis"; the settle
+    at the loading pose defaults to DEFAULT_SETTLE with the calibrated model."""
+    from plancc.planning.planner import PlanOptions
+
+    opts = PlanOptions.thesis() if model == "thesis" else PlanOptions(model=model)
+    if settle is None:
+        settle = DEFAULT_SETTLE if opts.model == "calibrated" else 0.0
+    return replace(opts, modulo_symmetry=modulo_symmetry, settle=settle)
+
+
+def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restitution: float | None = None,
+                 settle: float | None = None, modulo_symmetry: bool = False, uncertainty=None,
+                 jobs: int | None = None, progress=None, use_cache: bool = True):
+    """The planner `plancc compile` uses. With the calibrated model, the
+    calibration table comes from the cache or is built (minutes; `progress`
+    is called with (openings done, openings known)); `uncertainty` defaults
+    to make_uncertainty(mu_max). `planner.calibration_file` names the cached
+    table (None with use_cache=False)."""
+    from plancc.planning.models import model_named
+    from plancc.planning.planner import Planner
+
+    e = restitution_of(part, restitution)
+    opts = plan_options(model, modulo_symmetry=modulo_symmetry, settle=settle)
+    if not model_named(opts.model).uses_calibration:
+        return Planner(part.geometry, rig, mu_max, e, opts)
+    from plancc.calibration.cache import cache_path, cached_table
+    from plancc.mechanics.transitions import rest_states
+
+    unc = uncertainty if uncertainty is not None else make_uncertainty(mu_max)
+    rests = rest_states(part.geometry)
+    table, _ = cached_table(part.geometry, rig, rests, unc, jobs=jobs, progress=progress,
+                            use_cache=use_cache)
+    planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)
+    planner.calibration_file = cache_path(part.geometry, rig, rests, unc) if use_cache else None
+    return planner

@@ -1,0 +1,86 @@
+"""Calibration tables on disk: where, under which key, and reading them back
+(docs/calibration.md, "The cache")."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+from dataclasses import replace
+from typing import Callable, Iterable
+
+from plancc.calibration.build import Progress, build_table
+from plancc.calibration.table import FORMAT, CalibrationTable
+from plancc.calibration.uncertainty import Uncertainty
+from plancc.formats.planfile import canonical_description
+from plancc.model.rig import Rig
+from plancc.model.states import State
+
+
+def cache_dir() -> str:
+    base = os.environ.get("PLANCC_CACHE_DIR")
+    if base:
+        return base
+    xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(xdg, "plancc")
+
+
+def cache_key(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty) -> str:
+    """Fingerprint of everything the table depends on."""
+    try:
+        import pymunk
+        engine = f"pymunk {pymunk.version}"
+    except ImportError:  # pragma: no cover - the simulator needs it anyway
+        engine = "none"
+    from plancc import sim
+
+    text = json.dumps({
+        "format": FORMAT, "part_rig": canonical_description(geom, rig),
+        "rests": [[s.edge, s.palm] for s in sorted(rests)], "uncertainty": unc.as_json(),
+        "engine": engine, "sim": getattr(sim, "MODEL_VERSION", 0),
+    }, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def cache_path(geom, rig: Rig, rests, unc: Uncertainty) -> str:
+    return os.path.join(cache_dir(), f"calib-{cache_key(geom, rig, sorted(rests), unc)}.json")
+
+
+def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = None,
+                 progress: Progress | None = None, use_cache: bool = True,
+                 simulate: Callable | None = None) -> tuple[CalibrationTable, bool]:
+    """(table, from_cache): the cached table for these inputs, else build and
+    store it (`cache_path` names the file). A table with a slower speed
+    starts from the cached one without it, when there is one.
+
+    A cache file that cannot be read is rebuilt (and overwritten), never trusted.
+    """
+    rests = sorted(rests)
+    path = cache_path(geom, rig, rests, unc)
+    if use_cache and os.path.exists(path):
+        try:
+            with open(path, encoding="utf-8") as f:
+                return CalibrationTable.from_json(json.load(f)), True
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            sys.stderr.write(f"plancc: {path}: unreadable calibration cache ({exc}); rebuilding\n")
+    base = None
+    if use_cache and unc.slow_omega:
+        # the same calibration without the slower speed, if cached, is the first pass of this one
+        base_path = cache_path(geom, rig, rests, replace(unc, slow_omega=0.0))
+        try:
+            with open(base_path, encoding="utf-8") as f:
+                base = CalibrationTable.from_json(json.load(f))
+        except (OSError, ValueError, KeyError, TypeError):
+            base = None
+    table = build_table(geom, rig, rests, unc, simulate=simulate, jobs=jobs, progress=progress, base=base)
+    if use_cache:
+        try:
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            tmp = f"{path}.{os.getpid()}.tmp"
+            with open(tmp, "w", encoding="utf-8") as f:
+                json.dump(table.as_json(), f)
+            os.replace(tmp, path)
+        except OSError as exc:
+            sys.stderr.write(f"plancc: {path}: cannot store the calibration ({exc}); continuing\n")
+    return table, False

@@ -1,0 +1,66 @@
+"""One process pool for every batch of trials: the calibration's cells and
+`plancc verify`'s trials.
+
+A worker is a module-level function `worker(context, task)`; the context
+(the part, the rig, the trajectory, a simulator: possibly a test's fake) is
+handed to each process once, when it starts. Processes are forked, so the
+context is inherited rather than pickled. Ctrl-C is the parent's to handle:
+the workers ignore SIGINT, and leaving the pool (also on an exception)
+terminates them. With one job, the work runs in this process.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+from typing import Any, Callable, Iterable, Iterator
+
+# the worker and its context in a worker process (set once, when it starts)
+_IN_WORKER: dict = {}
+
+
+def _start(worker: Callable, context: Any) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _IN_WORKER["worker"], _IN_WORKER["context"] = worker, context
+
+
+def _run(task):
+    return _IN_WORKER["worker"](_IN_WORKER["context"], task)
+
+
+def _context():
+    return mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
+
+
+def default_jobs() -> int:
+    return os.cpu_count() or 1
+
+
+class TrialPool:
+    """`with TrialPool(worker, context, jobs) as pool: pool.map(tasks)`."""
+
+    def __init__(self, worker: Callable[[Any, Any], Any], context: Any, jobs: int | None = None):
+        self.worker, self.context = worker, context
+        self.jobs = max(1, jobs or default_jobs())
+        self._pool = None
+
+    def __enter__(self) -> "TrialPool":
+        if self.jobs > 1:
+            self._pool = _context().Pool(self.jobs, initializer=_start,
+                                         initargs=(self.worker, self.context))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+    def map(self, tasks: Iterable, ordered: bool = True) -> Iterator:
+        """worker(context, task) for each task, one by one as they finish: in
+        task order, or (ordered=False) in the order they finish."""
+        if self._pool is None:
+            return (self.worker(self.context, t) for t in tasks)
+        run = self._pool.imap if ordered else self._pool.imap_unordered
+        return run(_run, tasks, chunksize=1)
