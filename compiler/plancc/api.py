@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from plancc.errors import ArgumentError
+from plancc.errors import ArgumentError, UnreachableGoal
 
 DEFAULT_MU_MAX = 0.2         # the thesis' air table (§5.2.1)
 DEFAULT_RESTITUTION = 0.1    # for the speed limits, when the part gives none
@@ -150,3 +150,30 @@ def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restit
     planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)
     planner.calibration_file = cache_path(part.geometry, rig, rests, unc) if use_cache else None
     return planner
+
+
+def plan_goal(planner, part, goal: str | None = None, start=None):
+    """The plan `plancc compile` makes without --all-goals: to `goal` (text),
+    else to the part's goal, else to the reachable rest state with the
+    deepest potential well (plancc.planning.planner.deepest_well), from
+    `start` (a State; None: unknown). UnreachableGoal (exit 3) when there is none."""
+    from plancc.planning.planner import deepest_well
+
+    names = part.geometry.edge_names
+    if goal is not None:
+        res = planner.plan(parse_state(part, goal, "--goal"), start)
+    elif part.goal is not None:
+        res = planner.plan(parse_state(part, part.goal, "goal"), start)
+    else:
+        ranked = sorted(planner.rests, key=lambda s: s != deepest_well(part.geometry, planner.rests))
+        res = None
+        for g in ranked:
+            res = planner.plan(g, start)
+            if res.reachable:
+                break
+        if res is None or not res.reachable:
+            raise UnreachableGoal(f"{part.source}: no goal of the part can be reached "
+                                  f"(e.g. {ranked[0].label(names)}: {res.reason if res else 'no rest state'})")
+    if not res.reachable:
+        raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}")
+    return res

@@ -79,7 +79,7 @@ def oracle(search: SetSearch, start_m: int, goal_m: int, at: float | None = None
 
     def runs(node):
         if node not in windows:
-            windows[node] = [(key[0], pred, w) for key in search.by_dir for pred, w in search._runs(node, key)]
+            windows[node] = [(key[0], pred, w) for key in search.by_dir for pred, w in search.runs(node, key)]
             margins.update(round(w.margin_deg, 9) for _, _, w in windows[node])
         return windows[node]
 
@@ -151,7 +151,7 @@ def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
         done.add(node)
         for key in search.by_dir:
             d = key[0]
-            for pred, w in search._runs(node, key):
+            for pred, w in search.runs(node, key):
                 if w.margin_deg < m_star - 1e-9:
                     continue
                 k = (tuple(n + (w.margin_deg < t) for n, t in zip(label, bins))

@@ -28,17 +28,16 @@ def cache_dir() -> str:
 
 def cache_key(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty) -> str:
     """Fingerprint of everything the table depends on."""
-    try:
-        import pymunk
-        engine = f"pymunk {pymunk.version}"
-    except ImportError:  # pragma: no cover - the simulator needs it anyway
-        engine = "none"
-    from plancc import sim
+    import pymunk
+
+    from plancc.sim.model import MODEL_VERSION
+
+    engine = f"pymunk {pymunk.version}"
 
     text = json.dumps({
         "format": FORMAT, "part_rig": canonical_description(geom, rig),
         "rests": [[s.edge, s.palm] for s in sorted(rests)], "uncertainty": unc.as_json(),
-        "engine": engine, "sim": getattr(sim, "MODEL_VERSION", 0),
+        "engine": engine, "sim": MODEL_VERSION,
     }, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 

@@ -11,7 +11,6 @@ from plancc import api
 from plancc.cli.args import int_type, nonnegative_number, range_type
 from plancc.cli.output import write_file
 from plancc.cli.progress import calibration_progress
-from plancc.errors import UnreachableGoal
 from plancc.planning.models import MODELS
 
 
@@ -165,10 +164,8 @@ def _summary_line(part, res) -> str:
 
 def run_compile(args) -> int:
     from plancc.formats.planfile import encode_plan, plan_id
-    from plancc.planning.planner import deepest_well
 
     part, planner = planner_of(args)
-    names = part.geometry.edge_names
     start = None if args.start == "unknown" else api.parse_state(part, args.start, "--start")
 
     if args.all_goals:
@@ -187,25 +184,7 @@ def run_compile(args) -> int:
                 print("  " + _summary_line(part, r))
         return 0
 
-    if args.goal is not None:
-        goal = api.parse_state(part, args.goal, "--goal")
-        res = planner.plan(goal, start)
-    elif part.goal is not None:
-        goal = api.parse_state(part, part.goal, "goal")
-        res = planner.plan(goal, start)
-    else:
-        # the reachable rest state with the deepest potential well
-        ranked = sorted(planner.rests, key=lambda s: s != deepest_well(part.geometry, planner.rests))
-        res = None
-        for g in ranked:
-            res = planner.plan(g, start)
-            if res.reachable:
-                break
-        if res is None or not res.reachable:
-            raise UnreachableGoal(f"{part.source}: no goal of the part can be reached "
-                                  f"(e.g. {ranked[0].label(names)}: {res.reason if res else 'no rest state'})")
-    if not res.reachable:
-        raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}")
+    res = api.plan_goal(planner, part, args.goal, start)
     data = encode_plan(res.plan)
     if args.output:
         write_file(args.output, data, "wb")

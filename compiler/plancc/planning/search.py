@@ -121,7 +121,7 @@ class SetSearch:
                 p |= 1 << bit
         return p
 
-    def _runs(self, target: int, key: tuple):
+    def runs(self, target: int, key: tuple):
         """(pred mask, Window) for every run of consecutive intervals (of one
         direction and speed) whose common predecessor set is non-empty."""
         direction, omega = key
@@ -223,7 +223,7 @@ class SetSearch:
             for key in self.by_dir:
                 d = key[0]
                 first_ok = start_m & ~(self.palm_mask[start_palm(d)] | (node & ~self.palm_mask[start_palm(d)]))
-                for pred, w in self._runs(node, key):
+                for pred, w in self.runs(node, key):
                     if w.margin_deg < floor:
                         continue
                     entry_back = (w, pred, node, back)

@@ -9,6 +9,10 @@ import numpy as np
 
 from plancc.model.states import State
 
+# Part of every calibration cache key: raise it when a change of the model
+# changes what a trial does, so that no cached table of the old model is used.
+MODEL_VERSION = 0
+
 OUTCOME_KINDS = ("rest", "fell_off", "jammed", "moving")
 
 
