@@ -43,6 +43,11 @@ class RigError(InputError):
 class ArgumentError(InputError):
     """A command-line argument is unusable."""
 
+    @classmethod
+    def cannot_write(cls, path, e: OSError) -> "ArgumentError":
+        """The one "cannot write" error: an output file given on the command line."""
+        return cls(str(path), "", f"cannot write: {e.strerror or e}")
+
 
 class PlanError(InputError):
     """The plan file (plan.bin, docs/plan-format.md) is unreadable or invalid."""

@@ -1,5 +1,5 @@
 """Where a command's output goes: stdout or the file given with -o. Every
-"cannot write" error of the CLI is made here (ArgumentError, exit code 2);
+"cannot write" error is ArgumentError.cannot_write (exit code 2);
 a closed pipe on stdout is not one (plancc.cli.main ends quietly, exit 141)."""
 
 from __future__ import annotations
@@ -9,8 +9,7 @@ import sys
 from plancc.errors import ArgumentError
 
 
-def cannot_write(path, e: OSError) -> ArgumentError:
-    return ArgumentError(str(path), "", f"cannot write: {e.strerror or e}")
+cannot_write = ArgumentError.cannot_write
 
 
 class Output:

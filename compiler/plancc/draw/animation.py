@@ -109,7 +109,7 @@ def write_gif(geom: PartGeometry, rig: Rig, trace, path, fps: float = 25.0, *, o
                 frame(row)
                 writer.grab_frame()
     except OSError as e:
-        raise ArgumentError(str(path), "", f"cannot write: {e.strerror or e}") from None
+        raise ArgumentError.cannot_write(path, e) from None
     return len(a)
 
 

@@ -59,7 +59,7 @@ def save_figure(fig: Figure, path: str) -> None:
         with rc_context({"svg.fonttype": "none", "svg.hashsalt": "plancc"}):
             fig.savefig(path, format=fmt, metadata=meta, dpi=DPI)
     except OSError as e:
-        raise ArgumentError(str(path), "", f"cannot write: {e.strerror or e}") from None
+        raise ArgumentError.cannot_write(path, e) from None
 
 
 class Pose(NamedTuple):
