@@ -7,6 +7,7 @@ Every PlanccError is caught here, once, and printed as one line
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from plancc import __version__
@@ -42,7 +43,26 @@ def _build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(Exception):
+    """SIGTERM arrived: unwind (which ends the worker processes), then exit 143."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:   # not the main thread: no handler of our own
+        return _main(argv)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = _build_parser()
     try:
@@ -59,6 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("plancc: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("plancc: terminated", file=sys.stderr)
+        return 143
     except BrokenPipeError:
         # the reader went away (plancc ... | head): stop quietly, as other tools do
         import os

@@ -6,7 +6,9 @@ A worker is a module-level function `worker(context, task)`; the context
 handed to each process once, when it starts. Processes are forked, so the
 context is inherited rather than pickled. Ctrl-C is the parent's to handle:
 the workers ignore SIGINT, and leaving the pool (also on an exception)
-terminates them. With one job, the work runs in this process.
+terminates them. A worker also ends when its parent dies, even by SIGKILL
+(Linux: PR_SET_PDEATHSIG; elsewhere it notices at its next task that its
+parent is gone). With one job, the work runs in this process.
 """
 
 from __future__ import annotations
@@ -20,12 +22,32 @@ from typing import Any, Callable, Iterable, Iterator
 _IN_WORKER: dict = {}
 
 
-def _start(worker: Callable, context: Any) -> None:
+PR_SET_PDEATHSIG = 1   # linux/prctl.h
+
+
+def _die_with_parent(parent: int) -> None:
+    """Have the kernel send SIGKILL to this process when its parent dies."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):   # not Linux: _run checks the parent instead
+        pass
+    if os.getppid() != parent:          # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _start(worker: Callable, context: Any, parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _IN_WORKER["worker"], _IN_WORKER["context"] = worker, context
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent(parent)
+    _IN_WORKER.update(worker=worker, context=context, parent=parent)
 
 
 def _run(task):
+    if os.getppid() != _IN_WORKER["parent"]:
+        os._exit(1)   # an orphan: nobody reads this result
     return _IN_WORKER["worker"](_IN_WORKER["context"], task)
 
 
@@ -48,7 +70,7 @@ class TrialPool:
     def __enter__(self) -> "TrialPool":
         if self.jobs > 1:
             self._pool = _context().Pool(self.jobs, initializer=_start,
-                                         initargs=(self.worker, self.context))
+                                         initargs=(self.worker, self.context, os.getpid()))
         return self
 
     def __exit__(self, *exc) -> None:
