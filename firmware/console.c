@@ -13,19 +13,6 @@
 #include "hal.h"
 #include "kin.h"
 
-/* FW_CONSOLE_EXTRAS: 1 (the default, the host) has every command; 0 (the
- * Uno's default, for its 16 KB of flash) leaves out `limits` (what `set`
- * lists, on one line) and `plan info`'s report after the plan's id, slot,
- * generation and size (docs/console.md). */
-#ifndef FW_CONSOLE_EXTRAS
-#ifdef __AVR__
-#define FW_CONSOLE_EXTRAS 0
-#else
-#define FW_CONSOLE_EXTRAS 1
-#endif
-#endif
-
-#define MAX_TOKENS 6u
 #define R_DONE 0xFFu /* the command has answered itself */
 #define NONE 0xFFu   /* lookup: not in the list */
 
@@ -592,17 +579,6 @@ static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
-/* FW_HELP_TEXT: 1 (the default, the host) prints the help text below; 0
- * (the Uno's default, for its 16 KB of flash) prints the command words on
- * one line (docs/console.md). */
-#ifndef FW_HELP_TEXT
-#ifdef __AVR__
-#define FW_HELP_TEXT 0
-#else
-#define FW_HELP_TEXT 1
-#endif
-#endif
-
 #if FW_HELP_TEXT
 /* printed with pr(): "\n" ends a line (CR LF); it holds no control byte */
 static const char help_text[] FW_ROM =
@@ -713,7 +689,7 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
 
 void console_line(struct fw *fw, char *line)
 {
-    char *tok[MAX_TOKENS + 1u];
+    char *tok[FW_LINE_WORDS + 1u];
     uint8_t n = 0, err = E_OK;
     char *p = line;
 
@@ -722,7 +698,7 @@ void console_line(struct fw *fw, char *line)
             *p++ = '\0';
         if (!*p)
             break;
-        if (n == MAX_TOKENS) {
+        if (n == FW_LINE_WORDS) {
             err = E_BAD_ARGUMENT;
             break;
         }

@@ -7,6 +7,7 @@
 #define FW_ERRORS_H
 
 #include <stdint.h>
+#include "fw_config.h"
 
 #define FW_ERROR_LIST(X)                                                       \
     X(E_OK, 0, "ok")                                                           \
@@ -59,18 +60,9 @@ enum fw_error {
     E__END
 };
 
-/* FW_ERROR_TEXTS: 1 (the default, the host) prints `error:<code> <text>`;
- * 0 (the Uno's default, for its 16 KB of flash) prints `error:<code>` only
- * and leaves the texts out of the image: `plancc` (compiler/plancc/flash.py)
- * and docs/console.md give the text of a code. */
-#ifndef FW_ERROR_TEXTS
-#ifdef __AVR__
-#define FW_ERROR_TEXTS 0
-#else
-#define FW_ERROR_TEXTS 1
-#endif
-#endif
-
+/* With FW_ERROR_TEXTS 0 (fw_config.h) the console prints `error:<code>`
+ * only and the texts are left out of the image: `plancc`
+ * (compiler/plancc/flash.py) and docs/console.md give the text of a code. */
 #if FW_ERROR_TEXTS
 /* Text of an error code, a string in ROM (FW_ROM); "unknown error" for codes
  * not in the list. */

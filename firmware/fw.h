@@ -11,6 +11,7 @@
 #define FW_FW_H
 
 #include <stdint.h>
+#include "fw_config.h"
 #include "exec.h"
 #include "frame.h"
 #include "out.h"
@@ -20,17 +21,11 @@
 
 #define FW_VERSION "0.1.0"
 
-#define FW_RX_SIZE 64u    /* receive ring, a power of two */
-#define FW_LINE_MAX 64u   /* longest console line, with its terminator */
-
 /* real-time characters caught by fw_rx_byte in console mode */
 #define RT_CHAR_STATUS '?'
 #define RT_CHAR_HOLD '!'
 #define RT_CHAR_RESUME '~'
 #define RT_CHAR_STOP 0x18u /* Ctrl-X */
-
-#define UP_TIMEOUT_MS 3000u  /* upload mode ends after this long without a valid frame */
-#define UP_DATA_MAX 48u      /* plan bytes per DATA frame */
 
 struct rx_ring {
     volatile uint8_t buf[FW_RX_SIZE];

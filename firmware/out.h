@@ -4,8 +4,7 @@
 #define FW_OUT_H
 
 #include <stdint.h>
-
-#define OUT_BUF_SIZE 32u
+#include "fw_config.h"
 
 struct out {
     uint8_t buf[OUT_BUF_SIZE];
