@@ -5,15 +5,20 @@
  * Small code for the Uno's 16 KB: the words are looked up in packed ROM
  * lists ("a\0b\0...\0"), every command returns an error code that one place
  * answers (`ok` or `error:...`), and the replies are printed from ROM
- * format strings (pr) whose control bytes format one argument each. */
+ * format strings (pr) whose control bytes format one argument each.
+ *
+ * fw_poll calls console_byte with each received byte in console mode; a
+ * command that needs fw.c (`home`: the active plan's pose) or the upload
+ * (`upload`) leaves an action in con.act, which console_line returns after
+ * the reply (fw_action.h). */
 #include <stdarg.h>
+#include "console.h"
 #include "errors.h"
 #include "fw.h"
 #include "fw_port.h"
 #include "hal.h"
 #include "kin.h"
 
-#define R_DONE 0xFFu /* the command has answered itself */
 #define NONE 0xFFu   /* lookup: not in the list */
 
 /* ---- parsing ---------------------------------------------------------- */
@@ -554,14 +559,9 @@ static uint8_t cmd_run(struct fw *fw, char **tok, uint8_t n)
 
 static uint8_t cmd_home(struct fw *fw)
 {
-    int32_t phi, beta;
     if (exec_busy(&fw->ex))
         return E_BUSY;
-    fw_home_pose(fw, &phi, &beta);
-    if (fw->ex.pose_known)
-        exec_move_to(&fw->ex, phi, beta, &fw->set);
-    else
-        exec_jump(&fw->ex, phi, beta, &fw->set);
+    fw->con.act = FW_ACT_HOME; /* the home pose is fw.c's (the active plan) */
     return E_OK;
 }
 
@@ -660,9 +660,8 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
     case C_UPLOAD:
         if (exec_busy(ex))
             return E_BUSY;
-        out_ok(&fw->out);
-        upload_begin_mode(fw);
-        return R_DONE;
+        fw->con.act = FW_ACT_UPLOAD_BEGIN; /* after the `ok` */
+        return E_OK;
     case C_RUN:
         return cmd_run(fw, tok, n);
     case C_HOLD:
@@ -687,7 +686,7 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
     }
 }
 
-void console_line(struct fw *fw, char *line)
+uint8_t console_line(struct fw *fw, char *line)
 {
     char *tok[FW_LINE_WORDS + 1u];
     uint8_t n = 0, err = E_OK;
@@ -708,11 +707,44 @@ void console_line(struct fw *fw, char *line)
                 *p = (char)(*p - 'A' + 'a');
     }
     tok[n] = 0; /* lookup(NULL): a missing word is in no list */
+    fw->con.act = FW_ACT_NONE;
     /* an empty line: ok, as Grbl (hosts use it to sync) */
     if (err == E_OK && n != 0u)
         err = command(fw, tok, n);
     if (err == E_OK)
         out_ok(&fw->out);
-    else if (err != R_DONE)
+    else
         out_error(&fw->out, err);
+    return fw->con.act;
+}
+
+FW_NOINLINE uint8_t console_byte(struct fw *fw, uint8_t c)
+{
+    struct console *con = &fw->con;
+    uint8_t a = FW_ACT_NONE;
+    if (c == '\r' || c == '\n') {
+        if (c == '\n' && con->last_cr) {
+            con->last_cr = 0;
+            return FW_ACT_NONE; /* CR LF is one line end */
+        }
+        con->last_cr = c == '\r';
+        if (con->line_err != E_OK) {
+            out_error(&fw->out, con->line_err);
+        } else {
+            con->line[con->len] = '\0';
+            a = console_line(fw, con->line);
+        }
+        con->len = 0;
+        con->line_err = E_OK;
+        return a;
+    }
+    con->last_cr = 0;
+    if (con->line_err != E_OK)
+        return FW_ACT_NONE; /* the rest of a bad line, up to its end */
+    if (con->len >= FW_LINE_MAX - 1u) {
+        con->line_err = E_LINE_TOO_LONG;
+        return FW_ACT_NONE;
+    }
+    con->line[con->len++] = (char)c;
+    return FW_ACT_NONE;
 }

@@ -1,9 +1,13 @@
-/* The core's entry points: init, receive, poll, tick (fw.h). */
+/* The core's entry points: init, receive, poll, tick (fw.h). fw_poll is the
+ * only caller of the console (console.c) and the upload (upload.c), and
+ * carries out the action each returns (fw_action.h). */
 #include "fw.h"
+#include "console.h"
 #include "errors.h"
 #include "fw_port.h"
 #include "hal.h"
 #include "kin.h"
+#include "upload.h"
 
 #define DEFAULT_HOME_PHI 15708 /* 90 deg, beta 0: palms at 135 and 45 deg */
 
@@ -21,34 +25,37 @@ void fw_reload_plan(struct fw *fw)
     }
 }
 
-void fw_home_pose(const struct fw *fw, int32_t *phi, int32_t *beta)
+/* To the home pose: the stored plan's loading pose (when the calibration
+ * reaches it), else phi 90 deg, beta 0. A move at the jog speed, or from
+ * an unknown pose (power-up, raw pulses outside the travel) a jump. */
+static void go_home(struct fw *fw)
 {
-    FW_OPAQUE(fw); /* smaller: fields relative to fw */
-    *phi = DEFAULT_HOME_PHI;
-    *beta = 0;
+    int32_t phi = DEFAULT_HOME_PHI, beta = 0;
     if (fw->st.active != ST_NONE) {
         int32_t p = fw->plan.load_phi, b = fw->plan.load_beta;
         if (kin_in_cone(p, b) && kin_palms_in_range(fw->set.cal, p, b)) {
-            *phi = p;
-            *beta = b;
+            phi = p;
+            beta = b;
         }
     }
+    if (fw->ex.pose_known)
+        exec_move_to(&fw->ex, phi, beta, &fw->set);
+    else
+        exec_jump(&fw->ex, phi, beta, &fw->set);
 }
 
 void fw_init(struct fw *fw)
 {
     uint8_t *p = (uint8_t *)fw;
     uint16_t i;
-    int32_t phi, beta;
     for (i = 0; i < sizeof *fw; i++)
         p[i] = 0;
     store_init(&fw->st);
     store_load_settings(&fw->st, &fw->set);
-    exec_init(&fw->ex, fw->set.tick_hz);
+    exec_init(&fw->ex, fw->set.tick_hz); /* the pose unknown: go_home jumps */
     hal_tick_set_rate(fw->set.tick_hz);
     fw_reload_plan(fw);
-    fw_home_pose(fw, &phi, &beta);
-    exec_jump(&fw->ex, phi, beta, &fw->set);
+    go_home(fw);
     console_banner(fw);
 }
 
@@ -84,33 +91,20 @@ void fw_rx_byte(struct fw *fw, uint8_t byte)
     r->head = next;
 }
 
-static FW_NOINLINE void console_byte(struct fw *fw, uint8_t c)
+/* What the console or the upload returned, carried out before the next
+ * byte is read (the upload's frames may follow `upload` in the ring). */
+static void act(struct fw *fw, uint8_t a)
 {
-    struct console *con = &fw->con;
-    if (c == '\r' || c == '\n') {
-        if (c == '\n' && con->last_cr) {
-            con->last_cr = 0;
-            return; /* CR LF is one line end */
-        }
-        con->last_cr = c == '\r';
-        if (con->line_err != E_OK) {
-            out_error(&fw->out, con->line_err);
-        } else {
-            con->line[con->len] = '\0';
-            console_line(fw, con->line);
-        }
-        con->len = 0;
-        con->line_err = E_OK;
-        return;
+    if (a == FW_ACT_UPLOAD_BEGIN) {
+        upload_begin(fw);
+        fw->rx.binary = 1;
+    } else if (a == FW_ACT_UPLOAD_END) {
+        fw->rx.binary = 0;
+    } else if (a == FW_ACT_PLAN_COMMITTED) {
+        fw_reload_plan(fw);
+    } else if (a == FW_ACT_HOME) {
+        go_home(fw);
     }
-    con->last_cr = 0;
-    if (con->line_err != E_OK)
-        return; /* the rest of a bad line, up to its end */
-    if (con->len >= FW_LINE_MAX - 1u) {
-        con->line_err = E_LINE_TOO_LONG;
-        return;
-    }
-    con->line[con->len++] = (char)c;
 }
 
 /* ms.uuu */
@@ -159,9 +153,7 @@ void fw_poll(struct fw *fw)
         r->rt_hold = 0;
         exec_stop(&fw->ex);
         r->tail = r->head; /* a reset discards pending input */
-        fw->con.len = 0;
-        fw->con.line_err = E_OK;
-        fw->con.last_cr = 0;
+        console_discard(&fw->con);
         console_banner(fw);
     }
     if (r->rt_hold) {
@@ -179,23 +171,20 @@ void fw_poll(struct fw *fw)
     if (fw->ex.events)
         report_events(fw);
     if (r->binary)
-        upload_check_timeout(fw);
+        act(fw, upload_poll(fw));
     for (;;) {
         uint8_t c;
         if (r->lost != r->lost_seen) {
             /* bytes were lost ahead of the ones still in the ring */
             r->lost_seen = r->lost;
             if (!r->binary)
-                fw->con.line_err = E_RX_OVERFLOW;
+                console_bytes_lost(&fw->con);
         }
         if (r->tail == r->head)
             break;
         c = r->buf[r->tail];
         r->tail = (uint8_t)((r->tail + 1u) & (FW_RX_SIZE - 1u));
-        if (r->binary)
-            upload_byte(fw, c);
-        else
-            console_byte(fw, c);
+        act(fw, r->binary ? upload_byte(fw, c) : console_byte(fw, c));
     }
     exec_poll(&fw->ex, &fw->set); /* the next move, off the tick (after the replies) */
 }

@@ -12,12 +12,13 @@
 
 #include <stdint.h>
 #include "fw_config.h"
+#include "console.h"
 #include "exec.h"
-#include "frame.h"
 #include "out.h"
 #include "plan.h"
 #include "settings.h"
 #include "store.h"
+#include "upload.h"
 
 #define FW_VERSION "0.1.0"
 
@@ -35,27 +36,6 @@ struct rx_ring {
     volatile uint8_t rt_status, rt_hold, rt_resume, rt_stop; /* real-time requests, one byte each
                                                                  so the interrupt never races a clear */
     volatile uint8_t binary;   /* upload mode: no real-time characters */
-};
-
-struct console {
-    char line[FW_LINE_MAX];
-    uint8_t len;
-    uint8_t line_err;   /* E_LINE_TOO_LONG / E_RX_OVERFLOW for the line being received */
-    uint8_t last_cr;    /* the previous byte ended a line with CR */
-};
-
-struct upload {
-    struct frame_rx rx;
-    uint8_t begun;
-    uint8_t expect_seq;
-    uint8_t slot;
-    uint16_t total;
-    uint16_t received;
-    uint32_t id;
-    uint8_t have_reply;
-    uint8_t reply_seq;
-    uint8_t reply[7];   /* kind, code, id u32, spare */
-    uint32_t last_ms;   /* time of the last valid frame */
 };
 
 struct fw {  /* the order chosen for size on the AVR (the settings last: -94 bytes) */
@@ -82,15 +62,10 @@ uint8_t fw_busy(const struct fw *fw);
 /* Free bytes in the receive ring, for boards with flow control (USB, a
  * pseudo-terminal): they may hold bytes back instead of overrunning it. */
 uint8_t fw_rx_room(const struct fw *fw);
-
-/* internal, between fw.c, console.c and upload.c */
-void console_line(struct fw *fw, char *line);
-void console_status(struct fw *fw);
-void console_banner(struct fw *fw);
-void upload_begin_mode(struct fw *fw);
-void upload_byte(struct fw *fw, uint8_t byte);
-void upload_check_timeout(struct fw *fw);
+/* Decode the active storage slot's plan header into fw->plan; a slot that
+ * fails the format check is dropped in favour of the other. fw_init and
+ * fw_poll (after an upload committed a plan) call it; so do tests that
+ * write the storage directly. */
 void fw_reload_plan(struct fw *fw);
-void fw_home_pose(const struct fw *fw, int32_t *phi, int32_t *beta);
 
 #endif

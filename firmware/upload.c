@@ -1,12 +1,18 @@
 /* The upload state machine (docs/protocol.md): BEGIN, DATA..., END, QUIT,
  * stop-and-wait with sequence numbers. Plan bytes stream into the inactive
  * slot as they arrive; END checks the whole plan (CRC-32, format, limits)
- * read back from storage, and only then writes the slot's meta (commit). */
+ * read back from storage, and only then writes the slot's meta (commit).
+ * fw_poll feeds it the bytes of upload mode and carries out what it
+ * returns: the committed plan made active, the end of upload mode. */
+#include "upload.h"
 #include "crc.h"
 #include "errors.h"
 #include "fw.h"
 #include "fw_port.h"
 #include "hal.h"
+
+/* a DATA frame of UP_DATA_MAX plan bytes fits a frame (kind, offset u16, data) */
+typedef char up_data_fits_a_frame[(3u + UP_DATA_MAX <= FRAME_MAX_PAYLOAD) ? 1 : -1];
 
 #define UP_ACK 'A'
 #define UP_NAK 'N'
@@ -54,13 +60,7 @@ static void reply(struct fw *fw, uint8_t kind, uint8_t seq, uint8_t code, uint32
     send_reply(fw);
 }
 
-static void leave(struct fw *fw)
-{
-    fw->rx.binary = 0;
-    fw->up.begun = 0;
-}
-
-void upload_begin_mode(struct fw *fw)
+void upload_begin(struct fw *fw)
 {
     struct upload *u = &fw->up;
     frame_rx_reset(&u->rx);
@@ -70,19 +70,20 @@ void upload_begin_mode(struct fw *fw)
     u->received = 0;
     u->total = 0;
     u->last_ms = fw->ex.uptime.ms;
-    fw->rx.binary = 1;
 }
 
-void upload_check_timeout(struct fw *fw)
+uint8_t upload_poll(struct fw *fw)
 {
-    if (fw->rx.binary && (uint32_t)(fw->ex.uptime.ms - fw->up.last_ms) > UP_TIMEOUT_MS) {
-        leave(fw);
-        out_rom(&fw->out, FW_STR("[upload timeout]"));
-        out_nl(&fw->out);
-    }
+    if ((uint32_t)(fw->ex.uptime.ms - fw->up.last_ms) <= UP_TIMEOUT_MS)
+        return FW_ACT_NONE;
+    fw->up.begun = 0;
+    out_rom(&fw->out, FW_STR("[upload timeout]"));
+    out_nl(&fw->out);
+    return FW_ACT_UPLOAD_END;
 }
 
-/* END: the whole plan, read back from the slot. */
+/* END: the whole plan, read back from the slot; E_OK when it is committed
+ * (fw_poll then makes it the active plan). */
 static FW_NOINLINE uint8_t finish(struct fw *fw, uint32_t *id)
 {
     FW_OPAQUE(fw); /* smaller: fields relative to fw */
@@ -108,13 +109,12 @@ static FW_NOINLINE uint8_t finish(struct fw *fw, uint32_t *id)
     err = store_commit(&fw->st, u->slot, u->total, h.id);
     if (err != E_OK)
         return err;
-    fw_reload_plan(fw);
     *id = h.id;
     u->begun = 0;
     return E_OK;
 }
 
-static void handle_frame(struct fw *fw)
+static uint8_t handle_frame(struct fw *fw)
 {
     struct upload *u = &fw->up;
     uint8_t seq = u->rx.buf[1];
@@ -122,6 +122,7 @@ static void handle_frame(struct fw *fw)
     uint8_t plen = frame_payload_len(&u->rx);
     uint8_t err = E_OK;
     uint32_t id = 0;
+    uint8_t a = FW_ACT_NONE;
 
     u->last_ms = fw->ex.uptime.ms;
     if (seq != u->expect_seq) {
@@ -129,12 +130,12 @@ static void handle_frame(struct fw *fw)
             send_reply(fw); /* a duplicate: our reply was lost */
         else
             reply(fw, UP_NAK, u->expect_seq, E_UP_SEQUENCE, 0);
-        return;
+        return FW_ACT_NONE;
     }
     if (plen == 0u) {
         reply(fw, UP_FAIL, seq, E_UP_TYPE, 0);
         u->expect_seq++;
-        return;
+        return FW_ACT_NONE;
     }
     switch (p[0]) {
     case 'B':
@@ -176,11 +177,12 @@ static void handle_frame(struct fw *fw)
     }
     case 'E':
         err = finish(fw, &id);
+        a = FW_ACT_PLAN_COMMITTED; /* when err is E_OK */
         break;
     case 'Q':
         reply(fw, UP_ACK, seq, E_OK, 0);
-        leave(fw);
-        return;
+        u->begun = 0;
+        return FW_ACT_UPLOAD_END;
     default:
         err = E_UP_TYPE;
         break;
@@ -189,16 +191,18 @@ static void handle_frame(struct fw *fw)
     if (err != E_OK) {
         u->begun = 0; /* this upload is over; the old plan stays */
         reply(fw, UP_FAIL, seq, err, 0);
-    } else {
-        reply(fw, UP_ACK, seq, E_OK, id);
+        return FW_ACT_NONE;
     }
+    reply(fw, UP_ACK, seq, E_OK, id);
+    return a;
 }
 
-void upload_byte(struct fw *fw, uint8_t byte)
+uint8_t upload_byte(struct fw *fw, uint8_t byte)
 {
     uint8_t r = frame_feed(&fw->up.rx, byte);
     if (r == FRAME_OK)
-        handle_frame(fw);
-    else if (r == FRAME_BAD)
+        return handle_frame(fw);
+    if (r == FRAME_BAD)
         reply(fw, UP_NAK, fw->up.expect_seq, E_UP_FRAME, 0);
+    return FW_ACT_NONE;
 }

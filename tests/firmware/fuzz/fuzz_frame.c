@@ -82,7 +82,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fw_init(&fw);
     put_plan();
     fw_reload_plan(&fw);
-    upload_begin_mode(&fw);
+    for (i = 0; i < 7u; i++)
+        feed((uint8_t)"upload\n"[i]); /* upload mode, as a host enters it */
     if ((data[0] & 1u) == 0u) {
         for (i = 1; i < size; i++)
             feed(data[i]);
