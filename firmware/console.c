@@ -2,10 +2,17 @@
  * or `error:<code> <text>`, Grbl habits. Lines are split into tokens in
  * place; numbers are parsed as fixed point (no floating point, no libc).
  *
- * Small code for the Uno's 16 KB: the words are looked up in packed ROM
+ * Small code for the Uno's flash: the words are looked up in packed ROM
  * lists ("a\0b\0...\0"), every command returns an error code that one place
  * answers (`ok` or `error:...`), and the replies are printed from ROM
  * format strings (pr) whose control bytes format one argument each.
+ *
+ * Each table is one X-macro list (as errors.h's FW_ERROR_LIST), from which
+ * the preprocessor makes the word list, the indices, the per-entry data
+ * and the texts: CONSOLE_COMMANDS (names, word counts, handlers, help),
+ * CONSOLE_OPTIONS (the `set` options: names, fields, units, the `limits`
+ * line), the sub-command words of `cal` and `jog`, and the struct fields a
+ * report prints (CAL_FIELDS, PLAN_INFO_FIELDS).
  *
  * fw_poll calls console_byte with each received byte in console mode; a
  * command that needs fw.c (`home`: the active plan's pose) or the upload
@@ -19,7 +26,11 @@
 #include "hal.h"
 #include "kin.h"
 
-#define NONE 0xFFu   /* lookup: not in the list */
+#define NONE 0xFFu /* lookup: not in the list */
+
+/* A word of an X-macro list of words in its packed ROM list (each list
+ * also makes the enum of the words' indices in it). */
+#define W_STR(name) #name "\0"
 
 /* ---- parsing ---------------------------------------------------------- */
 
@@ -45,10 +56,22 @@ static uint8_t lookup(const char *tok, const char *list)
     return NONE;
 }
 
+/* word i of a packed ROM list */
+static const char *word_at(const char *list, uint8_t i)
+{
+    for (; i; i--)
+        while (fw_rom_byte(list++) != 0u)
+            ;
+    return list;
+}
+
+/* the palms' names by HAL channel */
 static const char w_channels[] FW_ROM = "left\0right\0";
+typedef char channels_left_then_right[(HAL_PWM_LEFT == 0u && HAL_PWM_RIGHT == 1u) ? 1 : -1];
 
 /* HAL_PWM_LEFT (0) / HAL_PWM_RIGHT (1), or NONE */
 static FW_NOINLINE uint8_t channel_of(const char *tok) { return lookup(tok, w_channels); }
+static const char *chan_name(uint8_t ch) { return word_at(w_channels, ch); }
 
 /* Parse "[+-]digits[.digits]" as an integer scaled by 10^decimals, rounded
  * half away from zero at the first digit beyond, and check lo <= v <= hi
@@ -213,34 +236,81 @@ static void pr_fields(struct fw *fw, const char *fmt, const void *base, const ui
     emit(fw, fmt, 0, base, offs);
 }
 
-static const char s_left[] FW_ROM = "left";
-static const char s_right[] FW_ROM = "right";
-static const char *chan_name(uint8_t ch) { return ch == HAL_PWM_LEFT ? s_left : s_right; }
+/* ---- the commands --------------------------------------------------------- */
+
+/* The commands: X(name, words, help). `name` is the word that starts the
+ * line, and its handler is cmd_<name>(fw, tok, n), which returns an error
+ * code (E_OK: answered `ok`); `words` is the word count the line must have
+ * (0: the handler checks its arguments), and a line of another count is an
+ * unknown command; `help` is the part of the usage text (`help` with
+ * FW_HELP_TEXT) printed at this place in the list, "" where another
+ * command's line covers this one. The order of the list is the order of
+ * the one-line `help` without FW_HELP_TEXT (the Uno's). */
+#if FW_CONSOLE_EXTRAS
+#define CONSOLE_EXTRA_COMMANDS(X) X(limits, 1, "")
+#else
+#define CONSOLE_EXTRA_COMMANDS(X) /* without `limits`: an unknown command */
+#endif
+#define CONSOLE_COMMANDS(X)                                                                            \
+    X(help, 0, "commands (one per line; replies ok or error:<code> <text>):\n")                        \
+    X(status, 0, "  status | ?                 state, phi, beta, palms (deg, us), plan, step\n")       \
+    X(jog, 0,                                                                                          \
+      "  jog [rel] left|right <deg> move one palm (absolute, or relative with rel)\n"                  \
+      "  jog [rel] [phi <deg>] [beta <deg>]\n")                                                        \
+    X(pulse, 0, "  pulse left|right <us>      raw pulse, for calibration\n")                           \
+    X(cal, 0,                                                                                          \
+      "  cal left|right <deg>       this pulse is that palm angle (left 90/180, right 0/90)\n"         \
+      "  cal show | cal save | cal reset [left|right]\n")                                              \
+    X(save, 1, "")                                                                                     \
+    X(plan, 2, "  plan info | upload | run [count, 0 = until stop]\n")                                 \
+    X(upload, 1, "")                                                                                   \
+    X(run, 0, "")                                                                                      \
+    X(hold, 1, "  hold | resume | stop | home | speed [percent] | limits\n")                           \
+    X(resume, 1, "")                                                                                   \
+    X(stop, 1, "")                                                                                     \
+    X(home, 1, "")                                                                                     \
+    X(speed, 0, "")                                                                                    \
+    X(set, 0, "  set [name value] | save    options; save stores calibration and options\n")           \
+    CONSOLE_EXTRA_COMMANDS(X)
+
+#define CMD_DECL(name, words, help) static uint8_t cmd_##name(struct fw *fw, char **tok, uint8_t n);
+CONSOLE_COMMANDS(CMD_DECL)
+#undef CMD_DECL
+#define CMD_INDEX(name, words, help) C_##name,
+enum { CONSOLE_COMMANDS(CMD_INDEX) N_COMMANDS };
+#undef CMD_INDEX
+#define CMD_WORD(name, words, help) #name "\0"
+static const char w_commands[] FW_ROM = CONSOLE_COMMANDS(CMD_WORD);
+#undef CMD_WORD
+#define CMD_WORDS(name, words, help) words,
+static const uint8_t command_words[N_COMMANDS] FW_ROM = {CONSOLE_COMMANDS(CMD_WORDS)};
+#undef CMD_WORDS
+#if FW_HELP_TEXT
+/* printed with pr(): "\n" ends a line (CR LF); it holds no control byte */
+#define CMD_HELP(name, words, help) help
+static const char help_text[] FW_ROM = CONSOLE_COMMANDS(CMD_HELP) "real-time: ? status, ! hold, ~ resume, Ctrl-X stop\n";
+#undef CMD_HELP
+#endif
 
 /* ---- status and reports ------------------------------------------------- */
 
 FW_NOINLINE void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
 
-/* word i of a packed ROM list */
-static const char *word_at(const char *list, uint8_t i)
-{
-    for (; i; i--)
-        while (fw_rom_byte(list++) != 0u)
-            ;
-    return list;
-}
-
-/* by exec_state (EX_IDLE ... EX_RUN), then Raw and Hold */
-static const char w_states[] FW_ROM = "Idle\0Jog\0Approach\0Run\0Raw\0Hold\0";
+/* the names of the exec states (exec.h), then Raw and Hold */
+#define STATE_NAME(name, shown) shown "\0"
+static const char w_states[] FW_ROM = EXEC_STATE_LIST(STATE_NAME) "Raw\0Hold\0";
+#undef STATE_NAME
+#define STATE_RAW EX__COUNT
+#define STATE_HOLD (EX__COUNT + 1u)
 
 static const char *state_name(const struct fw *fw)
 {
     const struct exec *ex = &fw->ex;
     uint8_t i = ex->state;
     if (i == EX_IDLE && ex->raw)
-        i = 4;
+        i = STATE_RAW;
     else if (ex->held && i != EX_IDLE)
-        i = 5;
+        i = STATE_HOLD;
     return word_at(w_states, i);
 }
 
@@ -263,16 +333,30 @@ void console_status(struct fw *fw)
        U(ex->override_pct));
 }
 
-#define CAL_OFF(field) ((uint8_t)offsetof(struct servo_cal, field))
-static const uint8_t cal_off[] FW_ROM = {CAL_OFF(a0), CAL_OFF(p0), CAL_OFF(a1), CAL_OFF(p1), CAL_OFF(lo), CAL_OFF(hi)};
+/* A report of struct fields (pr_fields) from one X-macro list of
+ * X(text, code, field, size): the format is each text followed by its
+ * control byte, the offsets table each field's offset with its size flag
+ * (0: 16-bit, FLD_8, FLD_32). */
+#define FIELD_FMT(text, code, field, size) text code
+
+/* `cal show`: a servo's two points and its travel */
+#define CAL_FIELDS(X)                                                          \
+    X("", F_DEG, a0, 0)                                                        \
+    X(" deg = ", F_US, p0, 0)                                                  \
+    X(" us, ", F_DEG, a1, 0)                                                   \
+    X(" deg = ", F_US, p1, 0)                                                  \
+    X(" us, travel ", F_DEG, lo, 0)                                            \
+    X("..", F_DEG, hi, 0)
+#define CAL_OFF(text, code, field, size) (uint8_t)(offsetof(struct servo_cal, field) | (size)),
+static const uint8_t cal_off[] FW_ROM = {CAL_FIELDS(CAL_OFF)};
+#undef CAL_OFF
 
 static void cal_line(struct fw *fw, uint8_t ch)
 {
     const struct servo_cal *c = &fw->set.cal[ch];
     FW_OPAQUE(c); /* smaller: computed once */
     pr(fw, FW_STR("cal " F_ROM ": "), chan_name(ch));
-    pr_fields(fw, FW_STR(F_DEG " deg = " F_US " us, " F_DEG " deg = " F_US " us, travel " F_DEG ".." F_DEG " deg ("), c,
-              cal_off);
+    pr_fields(fw, FW_STR(CAL_FIELDS(FIELD_FMT) " deg ("), c, cal_off);
     pr(fw, FW_STR(F_US ".." F_US " us)\n"), U(kin_pulse(c, INT32_C(2) * c->lo)), U(kin_pulse(c, INT32_C(2) * c->hi)));
 }
 
@@ -284,17 +368,44 @@ static FW_NOINLINE void cal_lines(struct fw *fw)
 
 /* ---- settings by name (`set`) ------------------------------------------ */
 
-/* options 0..4 are angles, 5..8 thousandths, 9 (tick_hz) an integer */
-#define N_OPTS 10u
-#define OPT_TICK_HZ 9u
-static const char w_opts[] FW_ROM = "phi_min\0left_min\0left_max\0right_min\0right_max\0"
-                                    "omega_max\0accel_max\0jog_omega\0jog_accel\0tick_hz\0";
-#define SET_OFF(field) ((uint8_t)offsetof(struct settings, field))
-static const uint8_t opt_off[N_OPTS] FW_ROM = {
-    SET_OFF(phi_min),   SET_OFF(cal[0].lo), SET_OFF(cal[0].hi), SET_OFF(cal[1].lo),  SET_OFF(cal[1].hi),
-    SET_OFF(omega_max), SET_OFF(accel_max), SET_OFF(jog_omega), SET_OFF(jog_accel), SET_OFF(tick_hz)};
+/* The options of `set`, in the order `set` lists them:
+ * X(name, field of struct settings, unit, text before and after its value
+ * in the `limits` line). Every field is 16 bits: the angles signed, the
+ * others unsigned. The unit says how a value is parsed and printed:
+ *   DEG    an angle: `set` takes and prints degrees (hundredths), kept in 1e-4 rad
+ *   SPEED  rad/s, thousandths      ACCEL  rad/s^2, thousandths
+ *   HZ     an integer, Hz */
+#define CONSOLE_OPTIONS(X)                                                     \
+    X(phi_min, phi_min, DEG, "limits: phi >= ", " deg")                        \
+    X(left_min, cal[0].lo, DEG, ", left ", "")                                 \
+    X(left_max, cal[0].hi, DEG, "..", " deg")                                  \
+    X(right_min, cal[1].lo, DEG, ", right ", "")                               \
+    X(right_max, cal[1].hi, DEG, "..", " deg")                                 \
+    X(omega_max, omega_max, SPEED, ", omega <= ", " rad/s")                    \
+    X(accel_max, accel_max, ACCEL, ", accel <= ", " rad/s^2")                  \
+    X(jog_omega, jog_omega, SPEED, ", jog ", " rad/s")                         \
+    X(jog_accel, jog_accel, ACCEL, " ", " rad/s^2")                            \
+    X(tick_hz, tick_hz, HZ, ", tick ", " Hz")
 
-/* every option is a 16-bit field: the angles signed, the others unsigned */
+enum { UNIT_DEG, UNIT_SPEED, UNIT_ACCEL, UNIT_HZ };
+#define UNIT_CODE_DEG F_DEG /* the control byte (pr) of each unit */
+#define UNIT_CODE_SPEED F_MILLI
+#define UNIT_CODE_ACCEL F_MILLI
+#define UNIT_CODE_HZ F_U
+
+#define OPT_INDEX(name, field, unit, before, after) O_##name,
+enum { CONSOLE_OPTIONS(OPT_INDEX) N_OPTS };
+#undef OPT_INDEX
+#define OPT_WORD(name, field, unit, before, after) #name "\0"
+static const char w_opts[] FW_ROM = CONSOLE_OPTIONS(OPT_WORD);
+#undef OPT_WORD
+#define OPT_OFF(name, field, unit, before, after) (uint8_t)offsetof(struct settings, field),
+static const uint8_t opt_off[N_OPTS] FW_ROM = {CONSOLE_OPTIONS(OPT_OFF)};
+#undef OPT_OFF
+#define OPT_UNIT(name, field, unit, before, after) UNIT_##unit,
+static const uint8_t opt_unit[N_OPTS] FW_ROM = {CONSOLE_OPTIONS(OPT_UNIT)};
+#undef OPT_UNIT
+
 static uint16_t *opt_field(struct settings *s, uint8_t i)
 {
     return (uint16_t *)(void *)((uint8_t *)s + fw_rom_byte(&opt_off[i]));
@@ -303,21 +414,22 @@ static uint16_t *opt_field(struct settings *s, uint8_t i)
 static void opt_print(struct fw *fw, uint8_t i)
 {
     const char *fmt;
+    uint8_t u = fw_rom_byte(&opt_unit[i]);
     pr(fw, FW_STR(F_ROM " "), word_at(w_opts, i));
-    if (i <= 4u)
-        fmt = FW_STR(F_DEG " deg\n");
-    else if (i == OPT_TICK_HZ)
-        fmt = FW_STR(F_U " Hz\n");
-    else if (i & 1u)
-        fmt = FW_STR(F_MILLI " rad/s\n");
+    if (u == UNIT_DEG)
+        fmt = FW_STR(UNIT_CODE_DEG " deg\n");
+    else if (u == UNIT_HZ)
+        fmt = FW_STR(UNIT_CODE_HZ " Hz\n");
+    else if (u == UNIT_SPEED)
+        fmt = FW_STR(UNIT_CODE_SPEED " rad/s\n");
     else
-        fmt = FW_STR(F_MILLI " rad/s^2\n");
+        fmt = FW_STR(UNIT_CODE_ACCEL " rad/s^2\n");
     pr_fields(fw, fmt, &fw->set, &opt_off[i]);
 }
 
 static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
 {
-    uint8_t i = lookup(tok[1], w_opts), err;
+    uint8_t i = lookup(tok[1], w_opts), err, u;
     int32_t v;
     uint16_t *f, old;
     if (n == 1u) {
@@ -327,13 +439,14 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
     }
     if (i == NONE || n != 3u)
         return E_BAD_ARGUMENT;
-    if (i <= 4u) {
+    u = fw_rom_byte(&opt_unit[i]);
+    if (u == UNIT_DEG) {
         if (!parse_angle(tok[2], &v))
             return E_BAD_ARGUMENT;
-    } else if (!parse_num(tok[2], i == OPT_TICK_HZ ? 0u : 3u, 1, INT32_C(65535), &v)) {
+    } else if (!parse_num(tok[2], u == UNIT_HZ ? 0u : 3u, 1, INT32_C(65535), &v)) {
         return E_BAD_ARGUMENT;
     }
-    if (i == OPT_TICK_HZ && exec_busy(&fw->ex))
+    if (i == O_tick_hz && exec_busy(&fw->ex))
         return E_BUSY;
     /* set it in place; the old value back when the settings are unusable */
     f = opt_field(&fw->set, i);
@@ -344,7 +457,7 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
         *f = old;
         return err;
     }
-    if (i == OPT_TICK_HZ) {
+    if (i == O_tick_hz) {
         exec_set_tick_hz(&fw->ex, fw->set.tick_hz);
         hal_tick_set_rate(fw->set.tick_hz);
     }
@@ -353,14 +466,13 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
 }
 
 #if FW_CONSOLE_EXTRAS
-static uint8_t cmd_limits(struct fw *fw)
+static uint8_t cmd_limits(struct fw *fw, char **tok, uint8_t n)
 {
-    /* the fields in the order of opt_off */
-    pr_fields(fw,
-              FW_STR("limits: phi >= " F_DEG " deg, left " F_DEG ".." F_DEG " deg, right " F_DEG ".." F_DEG
-                     " deg, omega <= " F_MILLI " rad/s, accel <= " F_MILLI " rad/s^2, jog " F_MILLI " rad/s " F_MILLI
-                     " rad/s^2, tick " F_U " Hz"),
-              &fw->set, opt_off);
+#define OPT_LIMITS(name, field, unit, before, after) before UNIT_CODE_##unit after
+    (void)tok;
+    (void)n;
+    pr_fields(fw, FW_STR(CONSOLE_OPTIONS(OPT_LIMITS)), &fw->set, opt_off);
+#undef OPT_LIMITS
     pr(fw, FW_STR(", speed " F_U "%\n"), U(fw->ex.override_pct));
     return E_OK;
 }
@@ -374,9 +486,18 @@ static uint8_t pose_allowed(const struct fw *fw, int32_t phi, int32_t beta)
     return kin_in_cone(phi, beta) && phi >= (int32_t)fw->set.phi_min && kin_palms_in_range(fw->set.cal, phi, beta);
 }
 
-/* jog [rel|abs] (phi|beta <deg>)... or jog [rel|abs] left|right <deg>: the
- * words' index in w_jog selects q[]: the pose, or twice the palm angles. */
-static const char w_jog[] FW_ROM = "phi\0beta\0left\0right\0";
+/* jog [rel|abs] (phi|beta <deg>)... or jog [rel|abs] left|right <deg>:
+ * a word's index selects q[]: the pose (phi, beta), or twice the palm
+ * angles (left, right); a line moves one pair, and one palm at a time. */
+#define JOG_MODES(X) X(abs) X(rel)
+#define JOG_WORDS(X) X(phi) X(beta) X(left) X(right)
+#define J_ENUM(name) J_##name,
+enum { JOG_MODES(J_ENUM) };
+enum { JOG_WORDS(J_ENUM) };
+#undef J_ENUM
+static const char w_jog_modes[] FW_ROM = JOG_MODES(W_STR);
+static const char w_jog[] FW_ROM = JOG_WORDS(W_STR);
+typedef char jog_words_in_pairs[(J_phi == 0 && J_beta == 1 && J_left == 2 && J_right == 3) ? 1 : -1];
 
 static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
 {
@@ -387,34 +508,34 @@ static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
         return E_BUSY;
     if (!ex->pose_known)
         return E_POSE_UNKNOWN;
-    rel = lookup(tok[1], FW_STR("abs\0rel\0"));
+    rel = lookup(tok[1], w_jog_modes);
     if (rel != NONE)
         i++;
-    rel = rel == 1u;
-    q[0] = ex->phi;
-    q[1] = ex->beta;
-    q[2] = kin_psi2_left(q[0], q[1]);
-    q[3] = kin_psi2_right(q[0], q[1]);
+    rel = rel == J_rel;
+    q[J_phi] = ex->phi;
+    q[J_beta] = ex->beta;
+    q[J_left] = kin_psi2_left(q[J_phi], q[J_beta]);
+    q[J_right] = kin_psi2_right(q[J_phi], q[J_beta]);
     first = lookup(tok[i], w_jog); /* NONE when there is no word */
-    if (first == NONE || (first >= 2u && n != i + 2u))
+    if (first == NONE || (first >= J_left && n != i + 2u))
         return E_BAD_ARGUMENT; /* one palm at a time */
     do {
         w = lookup(tok[i], w_jog);
         if (w == NONE || (w >> 1) != (first >> 1) || i + 1u >= n || !parse_angle(tok[i + 1u], &v))
             return E_BAD_ARGUMENT;
-        if (w >= 2u)
+        if (w >= J_left)
             v *= 2;
         q[w] = rel ? q[w] + v : v;
         i = (uint8_t)(i + 2u);
     } while (i < n);
-    if (first >= 2u) {
+    if (first >= J_left) {
         /* phi = psi_L - psi_R, beta = (psi_L + psi_R - pi) / 2 */
-        q[0] = fw_div_round(q[2] - q[3], 2);
-        q[1] = fw_div_round(q[2] + q[3] - INT32_C(2) * KIN_PI, 4);
+        q[J_phi] = fw_div_round(q[J_left] - q[J_right], 2);
+        q[J_beta] = fw_div_round(q[J_left] + q[J_right] - INT32_C(2) * KIN_PI, 4);
     }
-    if (!pose_allowed(fw, q[0], q[1]))
+    if (!pose_allowed(fw, q[J_phi], q[J_beta]))
         return E_SOFT_LIMIT;
-    exec_move_to(ex, q[0], q[1], &fw->set);
+    exec_move_to(ex, q[J_phi], q[J_beta], &fw->set);
     return E_OK;
 }
 
@@ -434,17 +555,25 @@ static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
 typedef char cal_words[(offsetof(struct servo_cal, a1) == 2u && offsetof(struct servo_cal, p0) == 4u &&
                         offsetof(struct servo_cal, p1) == 6u) ? 1 : -1];
 
+/* cal show | save | reset [left|right] | left|right <deg>; left and right
+ * last, in the order of the HAL channels */
+#define CAL_WORDS(X) X(show) X(save) X(reset) X(left) X(right)
+#define CAL_ENUM(name) CAL_##name,
+enum { CAL_WORDS(CAL_ENUM) };
+#undef CAL_ENUM
+static const char w_cal[] FW_ROM = CAL_WORDS(W_STR);
+typedef char cal_palms_by_channel[(CAL_right == CAL_left + HAL_PWM_RIGHT && HAL_PWM_LEFT == 0u) ? 1 : -1];
+
 static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
 {
-    /* 0 show, 1 save, 2 reset, 3 left, 4 right */
-    uint8_t sub = lookup(tok[1], FW_STR("show\0save\0reset\0left\0right\0")), ch, c;
-    if (n == 2u && sub == 0u) {
+    uint8_t sub = lookup(tok[1], w_cal), ch, c;
+    if (n == 2u && sub == CAL_show) {
         cal_lines(fw);
         return E_OK;
     }
-    if (n == 2u && sub == 1u)
+    if (n == 2u && sub == CAL_save)
         return store_save_settings(&fw->st, &fw->set);
-    if ((n == 2u || n == 3u) && sub == 2u) {
+    if ((n == 2u || n == 3u) && sub == CAL_reset) {
         if (exec_busy(&fw->ex))
             return E_BUSY;
         ch = channel_of(tok[2]);
@@ -458,12 +587,12 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
         cal_lines(fw);
         return E_OK;
     }
-    if (n == 3u && (sub == 3u || sub == 4u)) {
+    if (n == 3u && (sub == CAL_left || sub == CAL_right)) {
         int32_t a;
         struct servo_cal cal;
         uint16_t *w = (uint16_t *)(void *)&cal; /* a0, a1, p0, p1: words 0 ... 3 (cal_words) */
         struct servo_cal *sc;
-        ch = (uint8_t)(sub - 3u);
+        ch = (uint8_t)(sub - CAL_left);
         sc = &fw->set.cal[ch];
         FW_OPAQUE(sc); /* smaller */
         cal = *sc;
@@ -498,18 +627,29 @@ static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
 }
 
 #if FW_CONSOLE_EXTRAS
-#define HDR_OFF(field, size) ((uint8_t)(offsetof(struct plan_hdr, field) | (size)))
-static const uint8_t hdr_off[] FW_ROM = {HDR_OFF(step_count, FLD_8), HDR_OFF(flags, FLD_8), HDR_OFF(start, FLD_8),
-                                         HDR_OFF(goal, FLD_8),       HDR_OFF(edge_count, FLD_8), HDR_OFF(load_phi, 0),
-                                         HDR_OFF(load_beta, 0),      HDR_OFF(accel, 0),        HDR_OFF(mu_max, 0)};
+/* `plan info` after the id, slot, generation and size: the header */
+#define PLAN_INFO_FIELDS(X)                                                    \
+    X(" steps ", F_U, step_count, FLD_8)                                       \
+    X(" flags ", F_HEX2, flags, FLD_8)                                         \
+    X(" start ", F_HEX2, start, FLD_8)                                         \
+    X(" goal ", F_HEX2, goal, FLD_8)                                           \
+    X(" edges ", F_U, edge_count, FLD_8)                                       \
+    X("\nplan: load phi ", F_DEG, load_phi, 0)                                \
+    X(" beta ", F_DEG, load_beta, 0)                                           \
+    X(" deg, accel ", F_MILLI, accel, 0)                                       \
+    X(" rad/s^2, mu_max ", F_FIX4, mu_max, 0)
+#define HDR_OFF(text, code, field, size) (uint8_t)(offsetof(struct plan_hdr, field) | (size)),
+static const uint8_t hdr_off[] FW_ROM = {PLAN_INFO_FIELDS(HDR_OFF)};
+#undef HDR_OFF
 typedef char plan_hdr_fields_below_64[(offsetof(struct plan_hdr, mu_max) < 64u) ? 1 : -1];
 #endif
 
-static uint8_t cmd_plan_info(struct fw *fw, char **tok)
+static uint8_t cmd_plan(struct fw *fw, char **tok, uint8_t n)
 {
     struct plan_src src;
     uint8_t fit;
     const struct plan_hdr *h = &fw->plan;
+    (void)n;
     if (lookup(tok[1], FW_STR("info\0")) == NONE)
         return E_UNKNOWN_COMMAND;
     fit = plan_fit(fw, &src);
@@ -520,10 +660,7 @@ static uint8_t cmd_plan_info(struct fw *fw, char **tok)
     pr(fw, FW_STR("plan: id " F_HEX8 " slot " F_U " gen " F_U " bytes " F_U), A(h->id), U(fw->st.active),
        U(fw->st.gen[fw->st.active]), U(src.len));
 #if FW_CONSOLE_EXTRAS
-    pr_fields(fw,
-              FW_STR(" steps " F_U " flags " F_HEX2 " start " F_HEX2 " goal " F_HEX2 " edges " F_U
-                     "\nplan: load phi " F_DEG " beta " F_DEG " deg, accel " F_MILLI " rad/s^2, mu_max " F_FIX4),
-              h, hdr_off);
+    pr_fields(fw, FW_STR(PLAN_INFO_FIELDS(FIELD_FMT)), h, hdr_off);
     pr(fw, FW_STR(", duration " F_UL " ms, fits "), A(plan_duration_ms(&src, h)));
     if (fit == E_OK)
         pr(fw, FW_STR("yes\n"));
@@ -557,8 +694,10 @@ static uint8_t cmd_run(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
-static uint8_t cmd_home(struct fw *fw)
+static uint8_t cmd_home(struct fw *fw, char **tok, uint8_t n)
 {
+    (void)tok;
+    (void)n;
     if (exec_busy(&fw->ex))
         return E_BUSY;
     fw->con.act = FW_ACT_HOME; /* the home pose is fw.c's (the active plan) */
@@ -579,57 +718,82 @@ static uint8_t cmd_speed(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
-#if FW_HELP_TEXT
-/* printed with pr(): "\n" ends a line (CR LF); it holds no control byte */
-static const char help_text[] FW_ROM =
-    "commands (one per line; replies ok or error:<code> <text>):\n"
-    "  status | ?                 state, phi, beta, palms (deg, us), plan, step\n"
-    "  jog [rel] left|right <deg> move one palm (absolute, or relative with rel)\n"
-    "  jog [rel] [phi <deg>] [beta <deg>]\n"
-    "  pulse left|right <us>      raw pulse, for calibration\n"
-    "  cal left|right <deg>       this pulse is that palm angle (left 90/180, right 0/90)\n"
-    "  cal show | cal save | cal reset [left|right]\n"
-    "  plan info | upload | run [count, 0 = until stop]\n"
-    "  hold | resume | stop | home | speed [percent] | limits\n"
-    "  set [name value] | save    options; save stores calibration and options\n"
-    "real-time: ? status, ! hold, ~ resume, Ctrl-X stop\n";
-#endif
-
-/* The commands, in the order of the switch in console_line, and the word
- * count each needs (0: the command checks its arguments itself). A line
- * whose word count differs is an unknown command. */
-enum { C_HELP, C_STATUS, C_JOG, C_PULSE, C_CAL, C_SAVE, C_PLAN, C_UPLOAD, C_RUN, C_HOLD, C_RESUME, C_STOP, C_HOME,
-       C_SPEED, C_SET, C_LIMITS };
-#if FW_CONSOLE_EXTRAS
-#define W_EXTRAS "limits\0"
-#else
-#define W_EXTRAS /* without `limits`: an unknown command */
-#endif
-static const char w_commands[] FW_ROM = "help\0status\0jog\0pulse\0cal\0save\0plan\0upload\0run\0hold\0resume\0"
-                                        "stop\0home\0speed\0set\0" W_EXTRAS;
-static const uint8_t command_words[] FW_ROM = {0, 0, 0, 0, 0, 1, 2, 1, 0, 1, 1, 1, 1, 0, 0, 1};
-
-#if !FW_HELP_TEXT
-/* "commands: help status ... set; real-time: ? ! ~ ^X": the words of w_commands */
-static FW_NOINLINE void help_words(struct fw *fw)
+static uint8_t cmd_upload(struct fw *fw, char **tok, uint8_t n)
 {
-    const char *w = w_commands;
-    uint8_t c;
-    out_rom(&fw->out, FW_STR("commands:"));
-    for (;;) {
-        out_char(&fw->out, ' ');
-        while ((c = fw_rom_byte(w++)) != 0u)
-            out_char(&fw->out, (char)c);
-        if (fw_rom_byte(w) == 0u)
-            break;
-    }
-    pr(fw, FW_STR("; real-time: ? ! ~ ^X\n"));
+    (void)tok;
+    (void)n;
+    if (exec_busy(&fw->ex))
+        return E_BUSY;
+    fw->con.act = FW_ACT_UPLOAD_BEGIN; /* after the `ok` */
+    return E_OK;
 }
+
+static uint8_t cmd_save(struct fw *fw, char **tok, uint8_t n)
+{
+    (void)tok;
+    (void)n;
+    return store_save_settings(&fw->st, &fw->set);
+}
+
+static uint8_t cmd_status(struct fw *fw, char **tok, uint8_t n)
+{
+    (void)tok;
+    (void)n;
+    console_status(fw);
+    return E_OK;
+}
+
+static uint8_t cmd_hold(struct fw *fw, char **tok, uint8_t n)
+{
+    (void)tok;
+    (void)n;
+    exec_hold(&fw->ex);
+    return E_OK;
+}
+
+static uint8_t cmd_resume(struct fw *fw, char **tok, uint8_t n)
+{
+    (void)tok;
+    (void)n;
+    exec_resume(&fw->ex);
+    return E_OK;
+}
+
+static uint8_t cmd_stop(struct fw *fw, char **tok, uint8_t n)
+{
+    (void)tok;
+    (void)n;
+    exec_stop(&fw->ex);
+    return E_OK;
+}
+
+static uint8_t cmd_help(struct fw *fw, char **tok, uint8_t n)
+{
+    (void)tok;
+    (void)n;
+#if FW_HELP_TEXT
+    pr(fw, help_text);
+#else
+    /* "commands: help status ... set; real-time: ? ! ~ ^X": the words of w_commands */
+    {
+        const char *w = w_commands;
+        uint8_t c;
+        out_rom(&fw->out, FW_STR("commands:"));
+        for (;;) {
+            out_char(&fw->out, ' ');
+            while ((c = fw_rom_byte(w++)) != 0u)
+                out_char(&fw->out, (char)c);
+            if (fw_rom_byte(w) == 0u)
+                break;
+        }
+        pr(fw, FW_STR("; real-time: ? ! ~ ^X\n"));
+    }
 #endif
+    return E_OK;
+}
 
 static uint8_t command(struct fw *fw, char **tok, uint8_t n)
 {
-    struct exec *ex = &fw->ex;
     uint8_t c = lookup(tok[0], w_commands), words;
     if (c == NONE)
         return E_UNKNOWN_COMMAND;
@@ -637,52 +801,13 @@ static uint8_t command(struct fw *fw, char **tok, uint8_t n)
     if (words != 0u && words != n)
         return E_UNKNOWN_COMMAND;
     switch (c) {
-    case C_HELP:
-#if FW_HELP_TEXT
-        pr(fw, help_text);
-#else
-        help_words(fw);
-#endif
-        return E_OK;
-    case C_STATUS:
-        console_status(fw);
-        return E_OK;
-    case C_JOG:
-        return cmd_jog(fw, tok, n);
-    case C_PULSE:
-        return cmd_pulse(fw, tok, n);
-    case C_CAL:
-        return cmd_cal(fw, tok, n);
-    case C_SAVE:
-        return store_save_settings(&fw->st, &fw->set);
-    case C_PLAN:
-        return cmd_plan_info(fw, tok);
-    case C_UPLOAD:
-        if (exec_busy(ex))
-            return E_BUSY;
-        fw->con.act = FW_ACT_UPLOAD_BEGIN; /* after the `ok` */
-        return E_OK;
-    case C_RUN:
-        return cmd_run(fw, tok, n);
-    case C_HOLD:
-        exec_hold(ex);
-        return E_OK;
-    case C_RESUME:
-        exec_resume(ex);
-        return E_OK;
-    case C_STOP:
-        exec_stop(ex);
-        return E_OK;
-    case C_HOME:
-        return cmd_home(fw);
-    case C_SPEED:
-        return cmd_speed(fw, tok, n);
-#if FW_CONSOLE_EXTRAS
-    case C_LIMITS:
-        return cmd_limits(fw);
-#endif
+#define CMD_CASE(name, words, help)                                            \
+    case C_##name:                                                             \
+        return cmd_##name(fw, tok, n);
+        CONSOLE_COMMANDS(CMD_CASE)
+#undef CMD_CASE
     default:
-        return cmd_set(fw, tok, n);
+        return E_UNKNOWN_COMMAND; /* not reached: c is an index of the list */
     }
 }
 

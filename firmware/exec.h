@@ -24,11 +24,19 @@
 #define EXEC_RAMP_US UINT32_C(250000)         /* hold/resume/override ramp, from 100 % to 0 */
 #define EXEC_APPROACH_SETTLE_US UINT32_C(200000) /* settling after the approach, before a plan's t = 0 */
 
+/* The executor's states, each with the name the console's status line
+ * shows for it (console.c adds Raw and Hold). */
+#define EXEC_STATE_LIST(X)                                                     \
+    X(EX_IDLE, "Idle")         /* nothing moving */                            \
+    X(EX_MOVE, "Jog")          /* jog or home */                               \
+    X(EX_APPROACH, "Approach") /* moving to a plan's loading pose before a run */ \
+    X(EX_RUN, "Run")           /* following the plan */
+
 enum exec_state {
-    EX_IDLE = 0,     /* nothing moving */
-    EX_MOVE = 1,     /* jog or home */
-    EX_APPROACH = 2, /* moving to a plan's loading pose before a run */
-    EX_RUN = 3       /* following the plan */
+#define EXEC_STATE_ENUM(name, shown) name,
+    EXEC_STATE_LIST(EXEC_STATE_ENUM)
+#undef EXEC_STATE_ENUM
+    EX__COUNT
 };
 
 /* Events for the console to report (flags). */
