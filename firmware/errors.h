@@ -1,8 +1,9 @@
-/* Every error code of the firmware, in one list (architecture.md: "C returns
- * error codes listed in one header and shown on the console"). The console
- * prints them as `error:<code> <text>`; the upload protocol carries the code
- * in its reply frames; compiler/plancc/flash.py has the same table (a test
- * checks that they agree). Codes are stable: add new ones, never renumber. */
+/* Every error code of the firmware, in one list: the console prints them as
+ * `error:<code> <text>`, the upload protocol carries the code in its reply
+ * frames, and compiler/plancc/flash.py has the same table (a test checks
+ * that they agree). Codes are stable: never renumbered, and the numbers
+ * left free below are not given to new codes, so a host never reads a
+ * code with another meaning than the firmware that sent it. */
 #ifndef FW_ERRORS_H
 #define FW_ERRORS_H
 
@@ -22,7 +23,7 @@
     X(E_BAD_CALIBRATION, 8, "calibration would be unusable")                   \
     X(E_STORAGE, 9, "storage write failed")                                    \
     X(E_POSE_UNKNOWN, 10, "palm pose unknown: use home")                       \
-    X(E_NOT_HELD, 11, "not in hold")                                           \
+    /* 11: not used (`resume` without a hold answers ok) */                    \
     /* plan format (docs/plan-format.md, "Errors") */                          \
     X(E_PLAN_SIZE, 20, "plan: length outside 36..448 or not 32+8n")            \
     X(E_PLAN_MAGIC, 21, "plan: bad magic")                                     \
@@ -49,9 +50,9 @@
     X(E_UP_OFFSET, 53, "upload: data offset or length wrong")                  \
     X(E_UP_INCOMPLETE, 54, "upload: END before all bytes arrived")             \
     X(E_UP_ID, 55, "upload: plan id differs from BEGIN")                       \
-    X(E_UP_VERIFY, 56, "upload: storage read-back differs")                    \
-    X(E_UP_TYPE, 57, "upload: unknown frame type")                             \
-    X(E_UP_TIMEOUT, 58, "upload: timeout, upload abandoned")
+    /* 56: not used (a storage byte that does not take is E_STORAGE) */        \
+    X(E_UP_TYPE, 57, "upload: unknown frame type")
+    /* 58: not used (the upload timeout is the message `[upload timeout]`) */
 
 enum fw_error {
 #define FW_ERR_ENUM(name, code, text) name = code,

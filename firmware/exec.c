@@ -462,23 +462,6 @@ void exec_set_override(struct exec *ex, uint8_t percent)
         rate_at_goal(ex);
 }
 
-void exec_refresh(struct exec *ex, const struct settings *s)
-{
-    if (ex->state == EX_IDLE) {
-        compute_pulses(ex, s);
-        return;
-    }
-    /* a calibration changed while moving: the moves' pulses again */
-    prepare_pulses(cur_mv(ex), s);
-    ex->next_ok = 0;
-    settle(ex);
-    if (ex->phase < EXEC_PH_DWELL)
-        set_coefs(ex);
-    else
-        enter_phase(ex, EXEC_PH_DWELL, phase_us(cur_mv(ex), EXEC_PH_DWELL) - ex->left);
-    arm(ex);
-}
-
 /* The uptime from the ticks counted since the last call. */
 static EXEC_NOINLINE void sync_uptime(struct exec *ex)
 {

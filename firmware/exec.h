@@ -148,8 +148,6 @@ void exec_hold(struct exec *ex);
 void exec_resume(struct exec *ex);
 void exec_stop(struct exec *ex);
 void exec_set_override(struct exec *ex, uint8_t percent);
-/* Recompute the outputs from the pose (after a calibration change). */
-void exec_refresh(struct exec *ex, const struct settings *s);
 /* One tick: advance the motion, write both pulses to the HAL. */
 void exec_tick(struct exec *ex, const struct settings *s);
 /* Outside the tick (fw_poll, as often as it likes): prepare the move that

@@ -27,12 +27,6 @@ void out_rom(struct out *o, const char *rom)
     }
 }
 
-void out_ram(struct out *o, const char *s)
-{
-    while (*s)
-        out_char(o, *s++);
-}
-
 void out_ufixed(struct out *o, uint32_t m, uint8_t decimals)
 {
     char d[10];
@@ -49,18 +43,6 @@ void out_ufixed(struct out *o, uint32_t m, uint8_t decimals)
 }
 
 void out_u32(struct out *o, uint32_t v) { out_ufixed(o, v, 0); }
-
-void out_fixed(struct out *o, int32_t v, uint8_t decimals)
-{
-    uint32_t m = (uint32_t)v;
-    if (v < 0) {
-        out_char(o, '-');
-        m = (uint32_t)0 - m;
-    }
-    out_ufixed(o, m, decimals);
-}
-
-void out_i32(struct out *o, int32_t v) { out_fixed(o, v, 0); }
 
 void out_hex(struct out *o, uint32_t v, uint8_t digits)
 {

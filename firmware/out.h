@@ -14,11 +14,7 @@ struct out {
 void out_flush(struct out *o);
 void out_char(struct out *o, char c);
 void out_rom(struct out *o, const char *rom); /* a FW_ROM / FW_STR string */
-void out_ram(struct out *o, const char *s);
 void out_u32(struct out *o, uint32_t v);
-void out_i32(struct out *o, int32_t v);
-/* v / 10^decimals with exactly `decimals` digits after the point. */
-void out_fixed(struct out *o, int32_t v, uint8_t decimals);
 /* m in decimal, with a point before the last `decimals` digits (at least one
  * digit before the point). */
 void out_ufixed(struct out *o, uint32_t m, uint8_t decimals);
