@@ -2,7 +2,8 @@
 # Build and test the firmware (docs/firmware.md, "Tests"):
 #   1. configure + build with CMake into build/ (unit tests and the host board
 #      build/palmorient-host, with AddressSanitizer and UBSan),
-#   2. run the Unity unit tests with ctest (plus the avr-gcc build check),
+#   2. run the Unity unit tests with ctest (plus the avr-gcc build check and
+#      the Uno's flash and RAM budgets), and print the Uno's sizes,
 #   3. build the libFuzzer targets with clang into build/fuzz/ and run each for
 #      FUZZ_SECONDS (default 20; 0 skips them).
 # On a fresh Debian machine, run as root, it installs what is missing with
@@ -76,17 +77,16 @@ run_logged() { # run a command into a log; show the log only when it fails
   local log=$1; shift
   if ! "$@" >"$log" 2>&1; then cat "$log" >&2; echo "test-firmware: failed: $*" >&2; exit 1; fi
 }
-# The Uno's flash budget (issue 5) is not met yet (RAM is): both budgets are
-# reported below instead of being a failing ctest (docs/boards/uno.md).
+# The Uno's budgets (flash <= 28 KB, static RAM <= 1.2 KB) are a ctest
+# (uno_budget); the numbers are printed again after ctest (docs/boards/uno.md).
 run_logged build/configure.log cmake -S . -B build "${gen[@]}" -DPALM_SANITIZE="$PALM_SANITIZE" \
-  -DPALM_UNO_BUDGET_TEST=OFF
+  -DPALM_UNO_BUDGET_TEST=ON
 grep -E "^-- (Unity|avr-gcc)" build/configure.log || true
 run_logged build/build.log cmake --build build -j "$(nproc)"
 echo "test-firmware: built build/palmorient-host and the unit tests (sanitizers: $PALM_SANITIZE)"
 (cd build && ctest --output-on-failure)
 if [ -f build/palmorient-uno.elf ]; then
-  bash tools/simavr/uno_budget.sh build/palmorient-uno.elf \
-    || echo "test-firmware: the Uno budgets above are not met yet (reported, not failed: issue 5 waits for a decision on the flash budget, docs/boards/uno.md)"
+  bash tools/simavr/uno_budget.sh build/palmorient-uno.elf
 fi
 
 # ---- fuzzers -------------------------------------------------------------------

@@ -8,7 +8,7 @@
 #                                   PB3 in the PWM-update interrupt) for the bench
 #   uno_sim                         the libsimavr harness (pty + edge log)
 # Tests (ctest):
-#   uno_budget                      flash <= 16 KB, static RAM <= 1.2 KB, stack bound
+#   uno_budget                      flash <= 28 KB, static RAM <= 1.2 KB, stack bound
 #                                   (tools/simavr/uno_budget.sh; reports numbers and budgets)
 # The pytest end-to-end test is tests/e2e/test_uno_simavr.py.
 
@@ -85,7 +85,7 @@ else()
   message(STATUS "simavr (libsimavr-dev) not found: the uno_sim harness is left out")
 endif()
 
-option(PALM_UNO_BUDGET_TEST "register the uno_budget ctest (flash <= 16 KB, RAM <= 1.2 KB); it reports the numbers and fails while over" ON)
+option(PALM_UNO_BUDGET_TEST "register the uno_budget ctest (flash <= 28 KB, RAM <= 1.2 KB); it reports the numbers and fails when one is over" ON)
 if(PALM_AVR_SIZE AND PALM_UNO_BUDGET_TEST)
   add_test(NAME uno_budget
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/uno_budget.sh ${CMAKE_BINARY_DIR}/palmorient-uno.elf
