@@ -73,7 +73,7 @@ foreach(dir ${PALM_TEST_DIRS})
     target_link_libraries(${name} PRIVATE palm_core ${PALM_UNITY_LIBS} m)
     add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
     if(name STREQUAL "test_vectors")
-      # no vectors yet: Unity ignores both tests with the reason; ctest shows it as skipped, not passed
+      # without vectors Unity ignores both tests with the reason; ctest shows that as skipped, not passed
       set_tests_properties(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "[0-9]+ Tests 0 Failures [1-9][0-9]* Ignored")
     endif()
   endif()

@@ -38,7 +38,7 @@ struct rx_ring {
     volatile uint8_t binary;   /* upload mode: no real-time characters */
 };
 
-struct fw {  /* the order chosen for size on the AVR (the settings last: -94 bytes) */
+struct fw {  /* members in the order that gives the smallest AVR code (the settings last: 94 bytes less than first) */
     struct store st;
     struct exec ex;
     struct rx_ring rx;

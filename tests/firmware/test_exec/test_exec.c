@@ -1,6 +1,6 @@
 /* The executor against the double-precision model of the documented
- * motion profile, tick by tick: every pulse within +-1 us (the issue's
- * tolerance), at 50 Hz and 500 Hz; speed override, hold/resume, stop,
+ * motion profile, tick by tick: every pulse within +-1 us (the tolerance of
+ * docs/firmware.md, "Tests"), at 50 Hz and 500 Hz; speed override, hold/resume, stop,
  * repeated runs, jog. */
 #include <math.h>
 #include <stdio.h>

@@ -59,7 +59,7 @@ static void test_every_vector_decodes_as_its_json_says(void)
 {
     int i;
     if (n_vectors == 0)
-        TEST_IGNORE_MESSAGE("no tests/vectors/*.bin yet (they come with the plan format's Python side)");
+        TEST_IGNORE_MESSAGE("no tests/vectors/*.bin (tools/make_vectors.py writes them)");
     for (i = 0; i < n_vectors; i++) {
         uint8_t buf[1024];
         long n = read_file(names[i], buf, sizeof buf);
@@ -171,7 +171,7 @@ static void test_executor_follows_every_vector_trajectory(void)
     int i, compared = 0;
     char why[600] = "";
     if (n_vectors == 0)
-        TEST_IGNORE_MESSAGE("no tests/vectors/*.bin yet: nothing to compare the executor with");
+        TEST_IGNORE_MESSAGE("no tests/vectors/*.bin: nothing to compare the executor with");
     for (i = 0; i < n_vectors; i++) {
         uint8_t buf[1024];
         char csvpath[520], msg[700];
