@@ -146,6 +146,7 @@ static void report_events(struct fw *fw)
 void fw_poll(struct fw *fw)
 {
     struct rx_ring *r = &fw->rx;
+    uint8_t a;
     hal_watchdog_kick();
     exec_sync(&fw->ex); /* the uptime and the pose from the ticks, for what follows */
     if (r->rt_stop) {
@@ -170,10 +171,10 @@ void fw_poll(struct fw *fw)
     }
     if (fw->ex.events)
         report_events(fw);
-    if (r->binary)
-        act(fw, upload_poll(fw));
+    a = r->binary ? upload_poll(fw) : FW_ACT_NONE;
     for (;;) {
         uint8_t c;
+        act(fw, a); /* what the timeout or the last byte asked for, before the next byte */
         if (r->lost != r->lost_seen) {
             /* bytes were lost ahead of the ones still in the ring */
             r->lost_seen = r->lost;
@@ -184,7 +185,7 @@ void fw_poll(struct fw *fw)
             break;
         c = r->buf[r->tail];
         r->tail = (uint8_t)((r->tail + 1u) & (FW_RX_SIZE - 1u));
-        act(fw, r->binary ? upload_byte(fw, c) : console_byte(fw, c));
+        a = r->binary ? upload_byte(fw, c) : console_byte(fw, c);
     }
     exec_poll(&fw->ex, &fw->set); /* the next move, off the tick (after the replies) */
 }
