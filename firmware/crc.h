@@ -5,6 +5,7 @@
 #define FW_CRC_H
 
 #include <stdint.h>
+#include "fw_config.h"
 
 #define CRC32_INIT 0xFFFFFFFFUL
 /* Running form: crc = crc32_update(CRC32_INIT, ...) ...; result = ~crc. */

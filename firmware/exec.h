@@ -15,6 +15,7 @@
 #define FW_EXEC_H
 
 #include <stdint.h>
+#include "fw_config.h"
 #include "kin.h"
 #include "motion.h"
 #include "plan.h"

@@ -6,6 +6,7 @@
 #define FW_FRAME_H
 
 #include <stdint.h>
+#include "fw_config.h"
 
 #define FRAME_SYNC 0x7Eu
 #define FRAME_MIN 5u

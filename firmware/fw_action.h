@@ -8,6 +8,8 @@
 #ifndef FW_ACTION_H
 #define FW_ACTION_H
 
+#include "fw_config.h"
+
 enum fw_action {
     FW_ACT_NONE = 0,
     FW_ACT_UPLOAD_BEGIN,   /* `upload` was answered ok: the next bytes are frames (upload_begin) */

@@ -2,8 +2,9 @@
  * Grbl's config.h). Each can be set on the compiler's command line
  * (-DNAME=value); the defaults below are the same on every board unless a
  * line says otherwise ("Uno" is any avr-gcc build, __AVR__). A board's own
- * sizes (the Uno's transmit ring) are in its boards/<name>/main.c. The
- * other headers of the core include this one. */
+ * sizes (the Uno's transmit ring) are in its boards/<name>/main.c. Every
+ * other header of the core includes this one first, so that no file reads
+ * an option (`#if FW_ERROR_TEXTS`) before it is defined. */
 #ifndef FW_CONFIG_H
 #define FW_CONFIG_H
 

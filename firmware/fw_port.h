@@ -7,6 +7,7 @@
 
 #include <stdint.h>
 #include <stddef.h>
+#include "fw_config.h"
 
 #ifdef __AVR__
 #include <avr/pgmspace.h>

@@ -7,6 +7,7 @@
 #define FW_HAL_H
 
 #include <stdint.h>
+#include "fw_config.h"
 
 /* Servo channels. */
 #define HAL_PWM_LEFT 0u

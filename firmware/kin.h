@@ -8,6 +8,7 @@
 #define FW_KIN_H
 
 #include <stdint.h>
+#include "fw_config.h"
 
 #define KIN_PI INT32_C(31416)         /* round(pi * 1e4) */
 #define KIN_PALM_TOL 2        /* palm angle tolerance of the range checks (1e-4 rad): the format's rounding */

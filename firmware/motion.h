@@ -11,6 +11,7 @@
 #define FW_MOTION_H
 
 #include <stdint.h>
+#include "fw_config.h"
 
 #define SEG_MAX_US UINT32_C(1800000000) /* 30 minutes: longer segments are refused */
 #define Q16_ONE UINT32_C(65536)

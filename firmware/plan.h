@@ -7,6 +7,7 @@
 #define FW_PLAN_H
 
 #include <stdint.h>
+#include "fw_config.h"
 #include "settings.h"
 
 #define PLAN_HDR_SIZE 28u

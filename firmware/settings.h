@@ -4,6 +4,7 @@
 #define FW_SETTINGS_H
 
 #include <stdint.h>
+#include "fw_config.h"
 #include "kin.h"
 
 #define SETTINGS_VERSION 1u

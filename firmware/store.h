@@ -18,6 +18,7 @@
 #define FW_STORE_H
 
 #include <stdint.h>
+#include "fw_config.h"
 #include "settings.h"
 
 #define ST_SLOT_SIZE 448u
