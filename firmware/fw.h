@@ -11,26 +11,22 @@
 #define FW_FW_H
 
 #include <stdint.h>
+#include "fw_config.h"
+#include "console.h"
 #include "exec.h"
-#include "frame.h"
 #include "out.h"
 #include "plan.h"
 #include "settings.h"
 #include "store.h"
+#include "upload.h"
 
 #define FW_VERSION "0.1.0"
-
-#define FW_RX_SIZE 64u    /* receive ring, a power of two */
-#define FW_LINE_MAX 64u   /* longest console line, with its terminator */
 
 /* real-time characters caught by fw_rx_byte in console mode */
 #define RT_CHAR_STATUS '?'
 #define RT_CHAR_HOLD '!'
 #define RT_CHAR_RESUME '~'
 #define RT_CHAR_STOP 0x18u /* Ctrl-X */
-
-#define UP_TIMEOUT_MS 3000u  /* upload mode ends after this long without a valid frame */
-#define UP_DATA_MAX 48u      /* plan bytes per DATA frame */
 
 struct rx_ring {
     volatile uint8_t buf[FW_RX_SIZE];
@@ -42,28 +38,7 @@ struct rx_ring {
     volatile uint8_t binary;   /* upload mode: no real-time characters */
 };
 
-struct console {
-    char line[FW_LINE_MAX];
-    uint8_t len;
-    uint8_t line_err;   /* E_LINE_TOO_LONG / E_RX_OVERFLOW for the line being received */
-    uint8_t last_cr;    /* the previous byte ended a line with CR */
-};
-
-struct upload {
-    struct frame_rx rx;
-    uint8_t begun;
-    uint8_t expect_seq;
-    uint8_t slot;
-    uint16_t total;
-    uint16_t received;
-    uint32_t id;
-    uint8_t have_reply;
-    uint8_t reply_seq;
-    uint8_t reply[7];   /* kind, code, id u32, spare */
-    uint32_t last_ms;   /* time of the last valid frame */
-};
-
-struct fw {  /* the order chosen for size on the AVR (the settings last: -94 bytes) */
+struct fw {  /* members in the order that gives the smallest AVR code (the settings last: 94 bytes less than first) */
     struct store st;
     struct exec ex;
     struct rx_ring rx;
@@ -87,15 +62,10 @@ uint8_t fw_busy(const struct fw *fw);
 /* Free bytes in the receive ring, for boards with flow control (USB, a
  * pseudo-terminal): they may hold bytes back instead of overrunning it. */
 uint8_t fw_rx_room(const struct fw *fw);
-
-/* internal, between fw.c, console.c and upload.c */
-void console_line(struct fw *fw, char *line);
-void console_status(struct fw *fw);
-void console_banner(struct fw *fw);
-void upload_begin_mode(struct fw *fw);
-void upload_byte(struct fw *fw, uint8_t byte);
-void upload_check_timeout(struct fw *fw);
+/* Decode the active storage slot's plan header into fw->plan; a slot that
+ * fails the format check is dropped in favour of the other. fw_init and
+ * fw_poll (after an upload committed a plan) call it; so do tests that
+ * write the storage directly. */
 void fw_reload_plan(struct fw *fw);
-void fw_home_pose(const struct fw *fw, int32_t *phi, int32_t *beta);
 
 #endif
