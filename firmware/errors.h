@@ -1,6 +1,6 @@
 /* Every error code of the firmware, in one list: the console prints them as
  * `error:<code> <text>`, the upload protocol carries the code in its reply
- * frames, and compiler/plancc/flash.py has the same table (a test checks
+ * frames, and compiler/plancc/device/framing.py has the same table (a test checks
  * that they agree). Codes are stable: never renumbered, and the numbers
  * left free below are not given to new codes, so a host never reads a
  * code with another meaning than the firmware that sent it. */
@@ -63,7 +63,7 @@ enum fw_error {
 
 /* With FW_ERROR_TEXTS 0 (fw_config.h) the console prints `error:<code>`
  * only and the texts are left out of the image: `plancc`
- * (compiler/plancc/flash.py) and docs/console.md give the text of a code. */
+ * (compiler/plancc/device/framing.py) and docs/console.md give the text of a code. */
 #if FW_ERROR_TEXTS
 /* Text of an error code, a string in ROM (FW_ROM); "unknown error" for codes
  * not in the list. */

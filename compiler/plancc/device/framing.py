@@ -35,7 +35,6 @@ FIRMWARE_ERRORS = {
     8: "calibration would be unusable",
     9: "storage write failed",
     10: "palm pose unknown: use home",
-    11: "not in hold",
     20: "plan: length outside 36..448 or not 32+8n",
     21: "plan: bad magic",
     22: "plan: unknown version",
@@ -59,9 +58,7 @@ FIRMWARE_ERRORS = {
     53: "upload: data offset or length wrong",
     54: "upload: END before all bytes arrived",
     55: "upload: plan id differs from BEGIN",
-    56: "upload: storage read-back differs",
     57: "upload: unknown frame type",
-    58: "upload: timeout, upload abandoned",
 }
 
 
