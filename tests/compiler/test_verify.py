@@ -636,7 +636,7 @@ def test_cli_progress_on_a_terminal(monkeypatch, capsys, fake_backend):
     out, _ = capsys.readouterr()
     json.loads(out)  # stdout is the report only
     shown = tty.getvalue()
-    assert shown.startswith("\rverify [") and shown.endswith("] 5/5 trials\n") and shown.count("\r") == 5
+    assert shown.startswith("\rverify [") and shown.endswith("] 5/5 trials\x1b[K\n") and shown.count("\r") == 5
 
 
 def test_cli_calib_sweep(capsys, fake_backend):

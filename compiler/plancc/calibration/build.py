@@ -14,7 +14,9 @@ from plancc.model.rig import Rig
 from plancc.model.states import State, tilt_direction_from
 from plancc.sim.pool import TrialPool
 
-Progress = Callable[[int, int], None]   # (openings done, openings known so far)
+# progress(done, total, phase): openings done of this phase's total (a
+# phase's total never changes: the adaptive refinement is one phase per round)
+Progress = Callable[[int, int, str], None]
 
 
 def cell_signature(cell: Cell):
@@ -70,25 +72,26 @@ def build_table(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, *,
         table.cells[(s, d)] = {}
         todo += [(s, d, j, table.phi(j), False) for j in first]
     jobs = max(1, jobs or os.cpu_count() or 1)
-    done = 0
     slow_done = not unc.slow_omega
+    phase = "coarse grid"
+    rounds = 0
     if not todo and not slow_done:
-        todo, slow_done = slow_tasks(table), True
+        todo, slow_done, phase = slow_tasks(table), True, "slower speed"
     with TrialPool(run_cell, CellContext(geom, rig, unc, simulate), jobs) as pool:
         while todo:
-            total = done + len(todo)
-            results = pool.map(todo)
-            for s, d, j, slow, counts in results:
+            total = len(todo)
+            for done, (s, d, j, slow, counts) in enumerate(pool.map(todo), 1):
                 (table.slow.setdefault((s, d), {}) if slow else table.cells[(s, d)])[j] = \
                     Cell(table.phi(j), counts)
-                done += 1
                 table.simulations += sum(counts.values())
                 if progress:
-                    progress(done, total)
+                    progress(done, total, phase)
             todo = [(s, d, j, table.phi(j), False) for (s, d), cells in sorted(table.cells.items())
                     for j in _to_refine(cells)]
+            rounds += 1
+            phase = f"refining {rounds}"
             if not todo and not slow_done:
-                todo, slow_done = slow_tasks(table), True
+                todo, slow_done, phase = slow_tasks(table), True, "slower speed"
     return table
 
 

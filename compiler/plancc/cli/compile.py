@@ -75,6 +75,7 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
     c.add_argument("--all-goals", action="store_true", help="plan for every goal and report each")
     c.add_argument("--report", metavar="REPORT.json", default=None, help="with --all-goals: write the JSON report here")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
+    c.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     add_calibration_options(c)
     c.set_defaults(run=run_compile)
     return c
@@ -89,7 +90,7 @@ def planner_of(args):
     planner = api.make_planner(part, rig, mu_max, args.model, restitution=args.restitution,
                                settle=args.settle, modulo_symmetry=args.modulo_symmetry,
                                uncertainty=unc, jobs=args.jobs,
-                               progress=calibration_progress(f"{part.name}: calibrating"),
+                               progress=calibration_progress(f"{part.name}: calibrating", enabled=not args.quiet),
                                use_cache=not args.no_cache)
     return part, planner
 
