@@ -9,7 +9,7 @@ at the chosen opening against what the check sees (docs/results.md).
 The plan is the one `plancc compile PART --goal GOAL [options]` makes (its
 cached table: built first if needed). The check trials are a Latin
 hypercube over the same uncertainty as the calibration's, from another seed,
-through the same trial (plancc.calibration.core.trial_plan: the start palm level,
+through the same trial (plancc.calibration.trials.trial_plan: the start palm level,
 a squeeze from a cone 20 deg wider, the tilt, the release). Exit 0; 2 on bad
 arguments.
 """

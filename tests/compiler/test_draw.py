@@ -1,4 +1,4 @@
-"""`plancc draw` and plancc.draw (compiler/plancc/draw/, cli_draw.py): the
+"""`plancc draw` and plancc.draw (compiler/plancc/draw/, cli/draw.py): the
 data behind each picture, the files written, and the errors."""
 
 import math

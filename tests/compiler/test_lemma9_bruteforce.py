@@ -272,7 +272,7 @@ def _table_cases():
 
 @pytest.mark.parametrize("edge,phi_deg,dest", list(_table_cases()))
 def test_house_table_clockwise_from_left(edge, phi_deg, dest):
-    """The shared notes' table (the Lemma-9 model) holds except in KNOWN, where
+    """The table of docs/mechanics.md (the Lemma-9 model) holds except in KNOWN, where
     the brute force gives the documented answer and the table does not."""
     known = known_outcome("house", edge, "left", phi_deg * DEG)
     if known is not None:

@@ -196,7 +196,7 @@ LEMMA9_HOUSE = {  # from edge on the left palm: breakpoints (deg), destinations 
 
 @pytest.mark.parametrize("edge", list(LEMMA9_HOUSE))
 def test_lemma9_house_left_palm(edge):
-    """The thesis' model (Lemma 9 once) reproduces the shared notes' table."""
+    """The thesis' model (Lemma 9 once) reproduces the table of docs/mechanics.md."""
     ends, dest = LEMMA9_HOUSE[edge]
     bands = sorted(lemma9_bands(house(2.0), State(edge, LEFT)), key=lambda b: b.phi_lo)
     assert [round(math.degrees(b.phi_hi), 1) for b in bands[:-1]] == ends

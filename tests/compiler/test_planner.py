@@ -1,7 +1,7 @@
 """Plan search, speed limits and compiled plans (docs/planning.md).
 
 Thesis numbers: §5.2.1 (house: homing to exactly 4 of 10 goals at
-mu_max = 0.2), the shared notes' reference counts (10 at 0.1, none at
+mu_max = 0.2), the reference counts of docs/mechanics.md (10 at 0.1, none at
 >= 0.74), eq. 6.11's example (omega ~ 0.39 rad/s), §6.2.2's point mass.
 Every plan is replayed from every start state through the transition model,
 independently of the search's own bookkeeping."""

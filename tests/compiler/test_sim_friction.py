@@ -96,7 +96,7 @@ def test_thesis_slide_or_roll(part, side, mc_thesis, mu, expect):
 @pytest.mark.parametrize("part, side, mc_thesis, mu, expect", list(cases()))
 def test_onset_at_the_sticking_angle(part, side, mc_thesis, mu, expect):
     """The part stays put ONSET below atan(min(mu, mu_crit)) and moves ONSET
-    above it (the shared notes measured +-0.25 degrees)."""
+    above it (docs/mechanics.md: earlier runs measured +-0.25 degrees)."""
     geom, rig = load(part)
     edge = geom.edge_index(side)
     onset = sticking_angle(mu, float(mu_crit(geom)[RIGHT][edge]))

@@ -53,7 +53,7 @@ def release_phi(phi: float, squeeze_deg: float) -> float:
 
 def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig, slow: bool = False) -> Plan:
     """The commanded motion of one calibration trial, what a calibrated plan
-    does around each tilt (plancc.planning.planner): the start palm level at a cone
+    does around each tilt (plancc.planning.build): the start palm level at a cone
     squeeze_deg wider, the squeeze to phi holding that palm, the tilt, and the
     release: the cone opens squeeze_deg again, holding the palm the part
     landed on level, which lets a part that ended wedged against the upper

@@ -53,7 +53,7 @@ def gif_rows(trace, fps: float = GIF_FPS):
 
 
 def _write_animation(write_gif, part, rig, trace, path, title):
-    """write_gif(geom, rig, trace, path) as agreed; fps, outline and title too
+    """write_gif(geom, rig, trace, path); fps, outline and title too
     if this write_gif takes them."""
     import inspect
 

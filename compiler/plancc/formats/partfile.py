@@ -123,7 +123,7 @@ _Validator = jsonschema.validators.extend(
 
 @functools.cache
 def load_schema(name: str) -> dict:
-    """The schema file `name` from plancc/schemas (e.g. "part.schema.json")."""
+    """The schema file `name` from plancc/formats/schemas (e.g. "part.schema.json")."""
     text = (resources.files("plancc.formats") / "schemas" / name).read_text(encoding="utf-8")
     return json.loads(text)
 

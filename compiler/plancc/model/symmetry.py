@@ -1,5 +1,5 @@
 """Rotational symmetry of a part (thesis §5.3 discussion; docs/mechanics.md
-"Homing"): the rotations about the CG that map the hull onto itself. A part
+"Symmetry"): the rotations about the CG that map the hull onto itself. A part
 can be oriented only modulo this group: states related by such a rotation
 look the same to the palms.
 """

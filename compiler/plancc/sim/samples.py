@@ -34,7 +34,7 @@ def tilt_samples(rig: Rig, phi: float, direction: str, omega: float = 0.5, accel
 
 def hold_samples(psi_left: float, psi_right: float, duration: float) -> np.ndarray:
     """Rows for palms standing still at (psi_left, psi_right) for `duration` s
-    (an addition to the agreed interface: tests, pre-tilted palms)."""
+    (beyond the interface of docs/simulation.md: for tests, pre-tilted palms)."""
     phi = psi_left - psi_right
     beta = 0.5 * (psi_left + psi_right) - 0.5 * math.pi
     return np.array([[0.0, phi, beta, psi_left, psi_right],

@@ -31,7 +31,7 @@ from plancc.sim.model import Physics
 PALM_THICKNESS = 0.05
 # Chipmunk's collision slop (allowed penetration) as a fraction of the part's
 # size (largest CG-to-vertex distance). The default 0.1 is meant for pixels;
-# 0.002 cm on the 4.8 cm house is what mattered in the shared notes.
+# 0.002 cm on the 4.8 cm house is what mattered in the engine findings of docs/mechanics.md.
 SLOP_REL = 4e-4
 
 

@@ -42,7 +42,7 @@ def trial_class(r: TrialResult, goal_set) -> str:
 
 def first_divergence(observed: Sequence, expected: Sequence[frozenset]) -> int | None:
     """Index (from 0) of the first step whose observation is not an expected
-    state (explain.UNMODELLED in the expected set matches anything), or None."""
+    state (plancc.plan.replay.UNMODELLED in the expected set matches anything), or None."""
     from plancc.plan.replay import UNMODELLED
 
     for i, (o, e) in enumerate(zip(observed, expected)):

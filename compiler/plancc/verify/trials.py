@@ -153,7 +153,7 @@ class Setup:
     """Everything a trial needs besides its parameters.
 
     `expected[s]`: for start state s, per step the frozenset of states the
-    plan's model expects after that step (may contain explain.UNMODELLED,
+    plan's model expects after that step (may contain plancc.plan.replay.UNMODELLED,
     which matches anything). `step_ends`: when each step's dwell ends (s).
     """
 
