@@ -14,12 +14,17 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from plancc.errors import ArgumentError, UnreachableGoal
+import sys
+
+from plancc.errors import ArgumentError, PartError, UnreachableGoal
 
 DEFAULT_MU_MAX = 0.2         # the thesis' air table (§5.2.1)
 DEFAULT_RESTITUTION = 0.1    # for the speed limits, when the part gives none
 DEFAULT_SETTLE = 2.0         # s at the loading pose before a calibrated homing plan's first motion
 DEFAULT_MODEL = "calibrated"
+# a part's largest extent must lie between these (in the rig's palm length and hinge gap)
+MAX_EXTENT_PALMS = 0.5       # at most half a palm: room to roll and slide on it
+MIN_EXTENT_GAPS = 5.0        # at least five hinge gaps: it must not fall through the hinge
 
 
 def load_part_and_rig(part_path, rig_path=None):
@@ -43,6 +48,46 @@ def load_inputs(part_path, rig_path=None, mu_max=None):
     return part, rig, mu_max
 
 
+def part_extent(part) -> float:
+    """The part's largest extent: the longest distance between two hull vertices."""
+    import numpy as np
+
+    h = np.asarray(part.geometry.hull, dtype=float)
+    return float(max(np.hypot(*(a - b)) for a in h for b in h))
+
+
+def check_size(part, rig, force: bool = False, warn=None) -> None:
+    """PartError (exit 2) when the part does not fit the rig: larger than
+    half a palm or smaller than five hinge gaps, both in the part's units
+    (usually a part file given in the wrong `units`); `force` skips it. A
+    hull edge shorter than the hinge gap is a warning (`warn(text)`,
+    default: one line on stderr)."""
+    import numpy as np
+
+    u = part.units
+    extent = part_extent(part)
+    if not force:
+        if extent > MAX_EXTENT_PALMS * rig.palm_length:
+            raise PartError(part.source, "size", f"the part is {extent:.4g} {u} across, larger than half "
+                            f"the palm ({rig.palm_length:.4g} {u}): are its units right? "
+                            f"(--force-size plans for it anyway)")
+        if extent < MIN_EXTENT_GAPS * rig.hinge_gap:
+            raise PartError(part.source, "size", f"the part is {extent:.4g} {u} across, less than five "
+                            f"hinge gaps ({rig.hinge_gap:.4g} {u} each): are its units right? "
+                            f"(--force-size plans for it anyway)")
+    h = np.asarray(part.geometry.hull, dtype=float)
+    names = part.geometry.edge_names
+    for i in range(len(h)):
+        length = float(np.hypot(*(h[(i + 1) % len(h)] - h[i])))
+        if length < rig.hinge_gap:
+            text = (f"plancc: warning: {part.source}: hull edge {names[i]} is {length:.4g} {u} long, shorter "
+                    f"than the hinge gap ({rig.hinge_gap:.4g} {u}): the part may catch in the gap on it")
+            if warn is None:
+                print(text, file=sys.stderr)
+            else:
+                warn(text)
+
+
 def load_plan(path):
     """(plan, plan id) of a plan file; PlanError naming the file when it is bad."""
     from plancc.formats.planfile import decode_plan, plan_id, read_plan_bytes
@@ -63,9 +108,12 @@ def check_states(part, goal: str | None, start: str | None) -> None:
     rest state of the part: checked before a calibration of minutes."""
     from plancc.mechanics.transitions import rest_states
 
-    if goal is not None:
-        parse_state(part, goal, "--goal")
-    if start not in (None, "unknown") and parse_state(part, start, "--start") not in rest_states(part.geometry):
+    rests = rest_states(part.geometry)
+    names = part.geometry.edge_names
+    if goal is not None and parse_state(part, goal, "--goal") not in rests:
+        raise ArgumentError("plancc", "--goal", f"{goal} is not a rest state of the part (the part cannot stay "
+                            f"on that edge); its rest states: {', '.join(s.label(names) for s in sorted(rests))}")
+    if start not in (None, "unknown") and parse_state(part, start, "--start") not in rests:
         raise ArgumentError("plancc", "--start", f"{start} is not a rest state of the part")
 
 
@@ -126,7 +174,7 @@ def plan_options(model: str = DEFAULT_MODEL, *, modulo_symmetry: bool = False, s
 
 
 def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restitution: float | None = None,
-                 settle: float | None = None, modulo_symmetry: bool = False, uncertainty=None,
+                 settle: float | None = None, modulo_symmetry: bool = True, uncertainty=None,
                  jobs: int | None = None, progress=None, use_cache: bool = True):
     """The planner `plancc compile` uses. With the calibrated model, the
     calibration table comes from the cache or is built (minutes; `progress`
@@ -152,11 +200,33 @@ def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restit
     return planner
 
 
-def plan_goal(planner, part, goal: str | None = None, start=None):
+def reachable_goals(planner, start=None, skip=()) -> list:
+    """The GoalResult of every rest state (but `skip`) that has a plan."""
+    out = []
+    for g in planner.rests:
+        if g in skip:
+            continue
+        r = planner.plan(g, start)
+        if r.reachable:
+            out.append(r)
+    return out
+
+
+def goals_text(part, results) -> str:
+    """'a:left (12 motions, cycle 110.7 s, margin 8.0 deg), ...'"""
+    names = part.geometry.edge_names
+    return ", ".join(f"{r.goal.label(names)} ({len(r.steps)} motions, cycle {r.cycle_time:.1f} s, "
+                     f"margin {r.margin_min_deg:.1f} deg)" for r in results)
+
+
+def plan_goal(planner, part, goal: str | None = None, start=None, note=None):
     """The plan `plancc compile` makes without --all-goals: to `goal` (text),
     else to the part's goal, else to the reachable rest state with the
     deepest potential well (plancc.planning.planner.deepest_well), from
-    `start` (a State; None: unknown). UnreachableGoal (exit 3) when there is none."""
+    `start` (a State; None: unknown). A goal chosen that way is said
+    (`note(text)`, default one line on stderr), with the goals there are.
+    UnreachableGoal (exit 3) when there is none; its message lists the
+    goals that do have a plan."""
     from plancc.planning.planner import deepest_well
 
     names = part.geometry.edge_names
@@ -174,6 +244,18 @@ def plan_goal(planner, part, goal: str | None = None, start=None):
         if res is None or not res.reachable:
             raise UnreachableGoal(f"{part.source}: no goal of the part can be reached "
                                   f"(e.g. {ranked[0].label(names)}: {res.reason if res else 'no rest state'})")
+        others = reachable_goals(planner, start, skip=(res.goal,))
+        text = (f"plancc: {part.source}: no goal given (--goal, or \"goal\" in the part): planned for "
+                f"{res.goal.label(names)}, the reachable state with the deepest well"
+                + (f"; the other goals with a plan: {goals_text(part, others)}" if others else
+                   "; no other goal has a plan"))
+        if note is None:
+            print(text, file=sys.stderr)
+        else:
+            note(text)
     if not res.reachable:
-        raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}")
+        others = reachable_goals(planner, start, skip=(res.goal,))
+        where = (f"; goals with a plan: {goals_text(part, others)}" if others
+                 else "; no other goal has a plan either")
+        raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}{where}")
     return res

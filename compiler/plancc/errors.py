@@ -59,12 +59,6 @@ class UnreachableGoal(PlanccError):
     exit_code = EXIT_UNREACHABLE
 
 
-class MissingComponent(PlanccError):
-    """A module this installation lacks (matplotlib for the pictures). Exit code 1."""
-
-    exit_code = EXIT_INTERNAL
-
-
 class DeviceError(PlanccError):
     """The device (serial port, firmware) failed: a port that cannot be
     opened, a device that does not answer, a plan the firmware refused.

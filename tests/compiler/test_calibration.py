@@ -322,8 +322,11 @@ def test_no_plan_reason_compares_with_the_thesis_model_on_the_same_goal_set():
     sym = Planner(part.geometry, rig, 0.2, 0.1, PlanOptions(model="calibrated", modulo_symmetry=True),
                   calibration=table).plan(goal)
     assert not sym.reachable
-    assert "the thesis' model has a plan (--model thesis --modulo-symmetry)" in sym.reason
+    # modulo symmetry is the default: the suggestion needs no flag of its own
+    assert sym.reason.endswith("the thesis' model has a plan (--model thesis)")
     assert Planner(part.geometry, rig, 0.2, 0.1, PlanOptions.thesis()).plan(goal).reachable is False
+    exact = Planner(part.geometry, rig, 0.2, 0.1, PlanOptions(model="calibrated"), calibration=table).plan(goal)
+    assert exact.reason.startswith("symmetry:")   # the exact goal: symmetry is the first reason
 
 
 # --- the real simulated rig -------------------------------------------------

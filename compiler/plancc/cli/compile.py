@@ -11,6 +11,7 @@ from plancc import api
 from plancc.cli.args import int_type, nonnegative_number, range_type
 from plancc.cli.output import write_file
 from plancc.cli.progress import calibration_progress
+from plancc.errors import ArgumentError
 from plancc.planning.models import MODELS
 
 
@@ -70,8 +71,13 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
                    help="homing plans: hold the loading pose S seconds before the first motion, for the "
                         f"dropped part to slide down to the hinge (default: {api.DEFAULT_SETTLE:g} with the "
                         "calibrated model, else 0)")
+    c.add_argument("--exact-orientation", action="store_true",
+                   help="for a symmetric part, ask for exactly the goal state, not any state that looks the "
+                        "same (by default a symmetric part is oriented modulo its rotations)")
     c.add_argument("--modulo-symmetry", action="store_true",
-                   help="for a symmetric part, accept any state that looks the same as the goal")
+                   help="accept any state that looks the same as the goal (the default)")
+    c.add_argument("--force-size", action="store_true",
+                   help="plan even for a part larger than half a palm or smaller than five hinge gaps")
     c.add_argument("--all-goals", action="store_true", help="plan for every goal and report each")
     c.add_argument("--report", metavar="REPORT.json", default=None, help="with --all-goals: write the JSON report here")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -84,11 +90,14 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
 def planner_of(args):
     """(part, planner) from the compile options (plancc.api.make_planner)."""
     part, rig, mu_max = api.load_inputs(args.part, args.rig, args.mu_max)
+    if args.exact_orientation and args.modulo_symmetry:
+        raise ArgumentError("plancc compile", "--exact-orientation", "and --modulo-symmetry exclude each other")
+    api.check_size(part, rig, force=args.force_size)
     api.check_states(part, args.goal, args.start)   # before a calibration of minutes, not after
     api.restitution_of(part, args.restitution)
     unc = uncertainty_of(args, mu_max) if MODELS[args.model].uses_calibration else None
     planner = api.make_planner(part, rig, mu_max, args.model, restitution=args.restitution,
-                               settle=args.settle, modulo_symmetry=args.modulo_symmetry,
+                               settle=args.settle, modulo_symmetry=not args.exact_orientation,
                                uncertainty=unc, jobs=args.jobs,
                                progress=calibration_progress(f"{part.name}: calibrating", enabled=not args.quiet),
                                use_cache=not args.no_cache)

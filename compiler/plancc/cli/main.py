@@ -26,7 +26,21 @@ class Parser(argparse.ArgumentParser):
     """argparse that reports a usage mistake as one line, exit code 2."""
 
     def error(self, message):  # noqa: D401 - argparse API
-        raise ArgumentError("plancc", self.prog, message)
+        raise ArgumentError(self.prog, "", message)
+
+
+def _unknown_command(word: str) -> ArgumentError | None:
+    """`plancc WORD ...` where WORD is neither a command nor a part file:
+    the error that says so (with the nearest command), else None."""
+    import difflib
+    import os
+
+    if word.endswith(".json") or os.path.exists(word):
+        return None   # plancc PART.json -o plan.bin
+    near = difflib.get_close_matches(word, COMMANDS, n=1)
+    hint = f"; did you mean '{near[0]}'?" if near else ""
+    return ArgumentError("plancc", "", f"unknown command '{word}' (commands: {', '.join(COMMANDS)}; "
+                                       f"or plancc PART.json -o PLAN.bin){hint}")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -67,6 +81,9 @@ def _main(argv: list[str] | None) -> int:
     parser = _build_parser()
     try:
         if argv and not argv[0].startswith("-") and argv[0] not in COMMANDS:
+            unknown = _unknown_command(argv[0])
+            if unknown is not None:
+                raise unknown
             argv = ["compile", *argv]  # plancc PART.json -o plan.bin
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):

@@ -16,7 +16,7 @@ from plancc import api
 from plancc.cli.args import degrees_type, int_type, range_type, rate_type
 from plancc.cli.output import Output, cannot_write
 from plancc.cli.progress import Progress
-from plancc.errors import ArgumentError, MissingComponent, PlanError
+from plancc.errors import ArgumentError, PlanccError, PlanError
 from plancc.verify import trials as vf
 from plancc.verify.statistics import summarize
 from plancc.verify.report import REPORT_FORMAT, REPORT_VERSION, text_report
@@ -152,7 +152,7 @@ def run_verify(args) -> int:
     text = json.dumps(doc, indent=1) + "\n" if args.json else text_report(doc)
     if write_gif is not None:
         if first_trace is None:
-            raise MissingComponent("plancc verify: --gif: the simulator returned no trace for the first trial")
+            raise PlanccError("plancc verify: --gif: the simulator returned no trace for the first trial")
         try:
             _write_animation(write_gif, part, rig, first_trace, args.gif,
                              f"{part.name}, trial 0")

@@ -16,14 +16,14 @@ def symmetry_reason(planner, goal, starts, orbit) -> str:
         others = ", ".join(s.label(names) for s in sorted(orbit) if s != goal)
         return (f"symmetry: the part looks the same turned by {360 // len(orbit)} deg, so "
                 f"{goal.label(names)} cannot be told from {others}; it can be oriented only "
-                f"modulo its rotation group (--modulo-symmetry gives that plan)")
+                f"modulo its rotation group (leave out --exact-orientation for that plan)")
     return (f"symmetry: the part looks the same turned by {360 // len(orbit)} deg, and even "
             f"modulo its rotation group no plan reaches the goal")
 
 
 def calibrated_reason(planner, starts, target) -> str:
     thesis = planner.variant("thesis").search.search(starts, target) is not None
-    flag = " --modulo-symmetry" if planner.opts.modulo_symmetry else ""
+    flag = "" if planner.opts.modulo_symmetry else " --exact-orientation"
     return ("no plan on the calibrated transitions: in the simulated rig no sequence of "
             "tilts brings every start state there over the declared uncertainty "
             f"({100 * planner.calibration.certain_share():.0f} % of the calibrated openings are "
