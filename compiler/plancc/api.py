@@ -175,11 +175,13 @@ def plan_options(model: str = DEFAULT_MODEL, *, modulo_symmetry: bool = False, s
 
 def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restitution: float | None = None,
                  settle: float | None = None, modulo_symmetry: bool = True, uncertainty=None,
-                 jobs: int | None = None, progress=None, use_cache: bool = True):
+                 jobs: int | None = None, progress=None, use_cache: bool = True, scheduler=None):
     """The planner `plancc compile` uses. With the calibrated model, the
     calibration table comes from the cache or is built (minutes; `progress`
     is called with (openings done, openings known)); `uncertainty` defaults
-    to make_uncertainty(mu_max). `planner.calibration_file` names the cached
+    to make_uncertainty(mu_max); `scheduler` (a Dask scheduler's address)
+    runs the calibration's trials on that cluster instead of `jobs` local
+    processes. `planner.calibration_file` names the cached
     table (None with use_cache=False)."""
     from plancc.planning.models import model_named
     from plancc.planning.planner import Planner
@@ -194,7 +196,7 @@ def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restit
     unc = uncertainty if uncertainty is not None else make_uncertainty(mu_max)
     rests = rest_states(part.geometry)
     table, _ = cached_table(part.geometry, rig, rests, unc, jobs=jobs, progress=progress,
-                            use_cache=use_cache)
+                            use_cache=use_cache, scheduler=scheduler)
     planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)
     planner.calibration_file = cache_path(part.geometry, rig, rests, unc) if use_cache else None
     return planner

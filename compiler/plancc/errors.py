@@ -7,6 +7,7 @@ EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 EXIT_UNREACHABLE = 3  # plancc compile: no plan reaches the goal
 EXIT_DEVICE = 4  # plancc flash: the device is missing, silent, or refused the plan
+EXIT_CLUSTER = 5  # --scheduler: no Dask scheduler answers at that address
 
 
 class PlanccError(Exception):
@@ -57,6 +58,12 @@ class UnreachableGoal(PlanccError):
     """No plan reaches the goal; the message says why. Exit code 3."""
 
     exit_code = EXIT_UNREACHABLE
+
+
+class ClusterError(PlanccError):
+    """The Dask scheduler given with --scheduler cannot be reached. Exit code 5."""
+
+    exit_code = EXIT_CLUSTER
 
 
 class DeviceError(PlanccError):

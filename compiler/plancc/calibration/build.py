@@ -12,7 +12,7 @@ from plancc.calibration.trials import CellContext, run_cell
 from plancc.calibration.uncertainty import Uncertainty
 from plancc.model.rig import Rig
 from plancc.model.states import State, tilt_direction_from
-from plancc.sim.pool import TrialPool
+from plancc.sim.pool import trial_pool
 
 # progress(done, total, phase): openings done of this phase's total (a
 # phase's total never changes: the adaptive refinement is one phase per round)
@@ -43,8 +43,11 @@ def slow_tasks(table: CalibrationTable) -> list:
 
 def build_table(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, *,
                 simulate: Callable | None = None, jobs: int | None = None,
-                progress: Progress | None = None, base: CalibrationTable | None = None) -> CalibrationTable:
-    """Calibrate every rest state's tilt (adaptive sampling, see the module text).
+                progress: Progress | None = None, base: CalibrationTable | None = None,
+                scheduler=None) -> CalibrationTable:
+    """Calibrate every rest state's tilt (adaptive sampling, see the module text),
+    on `jobs` local processes, or on the Dask cluster at `scheduler`
+    (plancc.sim.pool.DaskPool): the same table either way.
 
     `base`: a table of the same inputs without the slower speed; its cells
     are taken as they are (they are what this build would sample) and only
@@ -77,7 +80,7 @@ def build_table(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, *,
     rounds = 0
     if not todo and not slow_done:
         todo, slow_done, phase = slow_tasks(table), True, "slower speed"
-    with TrialPool(run_cell, CellContext(geom, rig, unc, simulate), jobs) as pool:
+    with trial_pool(run_cell, CellContext(geom, rig, unc, simulate), jobs, scheduler) as pool:
         while todo:
             total = len(todo)
             for done, (s, d, j, slow, counts) in enumerate(pool.map(todo), 1):
@@ -96,10 +99,10 @@ def build_table(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, *,
 
 
 def run_cells(geom, rig: Rig, unc: Uncertainty, tasks: Iterable, *, jobs: int | None = None,
-              simulate: Callable | None = None) -> list:
+              simulate: Callable | None = None, scheduler=None) -> list:
     """The trials of the given cells (tasks (state, direction, j, phi, slow)),
     outside any table: run_cell's results in task order."""
     if simulate is None:
         from plancc.sim import simulate
-    with TrialPool(run_cell, CellContext(geom, rig, unc, simulate), jobs) as pool:
+    with trial_pool(run_cell, CellContext(geom, rig, unc, simulate), jobs, scheduler) as pool:
         return list(pool.map(list(tasks)))

@@ -48,7 +48,7 @@ def cache_path(geom, rig: Rig, rests, unc: Uncertainty) -> str:
 
 def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = None,
                  progress: Progress | None = None, use_cache: bool = True,
-                 simulate: Callable | None = None) -> tuple[CalibrationTable, bool]:
+                 simulate: Callable | None = None, scheduler=None) -> tuple[CalibrationTable, bool]:
     """(table, from_cache): the cached table for these inputs, else build and
     store it (`cache_path` names the file). A table with a slower speed
     starts from the cached one without it, when there is one.
@@ -72,7 +72,8 @@ def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = 
                 base = CalibrationTable.from_json(json.load(f))
         except (OSError, ValueError, KeyError, TypeError):
             base = None
-    table = build_table(geom, rig, rests, unc, simulate=simulate, jobs=jobs, progress=progress, base=base)
+    table = build_table(geom, rig, rests, unc, simulate=simulate, jobs=jobs, progress=progress, base=base,
+                        scheduler=scheduler)
     if use_cache:
         try:
             os.makedirs(os.path.dirname(path), exist_ok=True)

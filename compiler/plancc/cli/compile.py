@@ -38,6 +38,9 @@ def add_calibration_options(c) -> None:
     g.add_argument("--calib-seed", type=int, default=0, metavar="S", help="seed of the calibration trials")
     g.add_argument("--jobs", type=int_type(1, 1024, "--jobs"), default=None, metavar="J",
                    help="processes for the calibration (default: one per core)")
+    g.add_argument("--scheduler", metavar="tcp://HOST:8786", default=None,
+                   help="run the calibration's trials on this Dask cluster (docs/calibration.md, "
+                        "\"On a cluster\"; default: --jobs local processes)")
     g.add_argument("--no-cache", action="store_true",
                    help="rebuild the calibration even if a cached one fits (and do not store it)")
 
@@ -100,7 +103,7 @@ def planner_of(args):
                                settle=args.settle, modulo_symmetry=not args.exact_orientation,
                                uncertainty=unc, jobs=args.jobs,
                                progress=calibration_progress(f"{part.name}: calibrating", enabled=not args.quiet),
-                               use_cache=not args.no_cache)
+                               use_cache=not args.no_cache, scheduler=args.scheduler)
     return part, planner
 
 

@@ -115,7 +115,8 @@ def run_verify(args) -> int:
     for m, mode in rows:
         params = vf.trial_params(u, starts, mu, e, m, mode)
         results = vf.run_trials(setup, params, backend, jobs, progress,
-                                keep_first_trace=write_gif is not None and first_trace is None)
+                                keep_first_trace=write_gif is not None and first_trace is None,
+                                scheduler=args.scheduler)
         progress.next_run(len(results))
         if write_gif is not None and first_trace is None:
             first_trace = results[0].trace
@@ -195,6 +196,8 @@ def add_verify_parser(subparsers):
                    help="random seed; the result does not depend on --jobs (default 0)")
     p.add_argument("--jobs", type=int_type(1, 1024, "--jobs"), default=None,
                    help="worker processes (default: the number of CPUs)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:8786", default=None,
+                   help="run the trials on this Dask cluster (docs/calibration.md, \"On a cluster\")")
     p.add_argument("--rate", type=rate_type, default=vf.DEFAULT_RATE_HZ, metavar="HZ",
                    help=f"trajectory samples per second given to the simulator (default {vf.DEFAULT_RATE_HZ:g})")
     p.add_argument("--json", action="store_true", help="print the JSON report (docs/cli.md) instead of text")

@@ -1,5 +1,5 @@
 """One process pool for every batch of trials: the calibration's cells and
-`plancc verify`'s trials.
+`plancc verify`'s trials; `DaskPool` is the same on a Dask cluster.
 
 A worker is a module-level function `worker(context, task)`; the context
 (the part, the rig, the trajectory, a simulator: possibly a test's fake) is
@@ -17,6 +17,8 @@ import multiprocessing as mp
 import os
 import signal
 from typing import Any, Callable, Iterable, Iterator
+
+from plancc.errors import ClusterError
 
 # the worker and its context in a worker process (set once, when it starts)
 _IN_WORKER: dict = {}
@@ -86,3 +88,60 @@ class TrialPool:
             return (self.worker(self.context, t) for t in tasks)
         run = self._pool.imap if ordered else self._pool.imap_unordered
         return run(_run, tasks, chunksize=1)
+
+
+class DaskPool:
+    """The same `map` as TrialPool, on a Dask distributed cluster
+    (`scheduler`: its address, e.g. tcp://host:8786, or a Client). The
+    context goes to every worker once (scattered); each task is one Dask
+    task. Results come back in task order, so a calibration table does not
+    depend on the cluster (docs/calibration.md, "On a cluster")."""
+
+    def __init__(self, worker: Callable[[Any, Any], Any], context: Any, scheduler):
+        self.worker, self.context, self.scheduler = worker, context, scheduler
+        self._client = None
+        self._own = False
+        self._context = None
+        self._futures: list = []
+
+    def __enter__(self) -> "DaskPool":
+        from distributed import Client
+
+        if isinstance(self.scheduler, Client):
+            self._client = self.scheduler
+        else:
+            try:
+                self._client = Client(self.scheduler, timeout="10s")
+            except (OSError, ValueError, TypeError) as e:
+                raise ClusterError(f"--scheduler {self.scheduler}: no Dask scheduler answers there "
+                                   f"({type(e).__name__}: {e}); start one with `dask scheduler` "
+                                   f"(docs/calibration.md, \"On a cluster\"), or leave out --scheduler "
+                                   f"for the local processes") from None
+            self._own = True
+        self._context = self._client.scatter(self.context, broadcast=True)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._client is not None:
+            if self._futures:
+                self._client.cancel(self._futures)   # what is left of an interrupted map
+            if self._own:
+                self._client.close()
+        self._client, self._futures = None, []
+
+    def map(self, tasks: Iterable, ordered: bool = True) -> Iterator:
+        tasks = list(tasks)
+        futures = self._client.map(self.worker, [self._context] * len(tasks), tasks, pure=False)
+        self._futures = futures
+        if ordered:
+            return (f.result() for f in futures)
+        from distributed import as_completed
+
+        return (f.result() for f in as_completed(futures))
+
+
+def trial_pool(worker: Callable[[Any, Any], Any], context: Any, jobs: int | None = None, scheduler=None):
+    """A DaskPool on `scheduler` when one is given, else a local TrialPool of `jobs` processes."""
+    if scheduler:
+        return DaskPool(worker, context, scheduler)
+    return TrialPool(worker, context, jobs)

@@ -49,7 +49,7 @@ from plancc.errors import PlanccError
 from plancc.model.states import State
 from plancc.plan import trajectory as tr
 from plancc.sim.classify import moved_little, pose_state
-from plancc.sim.pool import TrialPool
+from plancc.sim.pool import trial_pool
 
 DEFAULT_RATE_HZ = 200.0        # trajectory samples per second handed to the simulator
 DEFAULT_TRIALS = 100
@@ -300,14 +300,17 @@ def _run_chunk(context, task):
 
 
 def run_trials(setup: Setup, params: Sequence[TrialParams], backend, jobs: int | None = None,
-               progress: Callable[[int], None] | None = None, keep_first_trace: bool = False
-               ) -> list[TrialResult]:
+               progress: Callable[[int], None] | None = None, keep_first_trace: bool = False,
+               scheduler=None) -> list[TrialResult]:
     """Run the trials on `jobs` processes (default os.cpu_count(); 1: in this
-    process); results in trial order whatever order they finish in.
-    `progress(k)` is called with the number of trials finished so far. On an
-    exception (a failing trial, Ctrl-C) the workers are terminated."""
+    process), or on the Dask cluster at `scheduler`; results in trial order
+    whatever order they finish in. `progress(k)` is called with the number
+    of trials finished so far. On an exception (a failing trial, Ctrl-C) the
+    workers are terminated."""
     params = list(params)
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(params) or 1))
+    if scheduler:
+        jobs = max(jobs, 2)   # chunks for the cluster's workers
     results: list[TrialResult | None] = [None] * len(params)
     pos = {p.index: i for i, p in enumerate(params)}
     done = 0
@@ -320,7 +323,7 @@ def run_trials(setup: Setup, params: Sequence[TrialParams], backend, jobs: int |
         return results
     size = max(1, math.ceil(len(params) / (jobs * 20)))
     tasks = [(params[i:i + size], keep_first_trace) for i in range(0, len(params), size)]
-    with TrialPool(_run_chunk, (setup, backend), jobs) as pool:
+    with trial_pool(_run_chunk, (setup, backend), jobs, scheduler) as pool:
         # leaving the block terminates the workers, also on an exception
         for chunk in pool.map(tasks, ordered=False):
             for r in chunk:
