@@ -26,17 +26,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 from plancc.device.host import HOST, Console, HostDevice, build_host  # noqa: E402
 
+from plancc.device.servo import pulse_us as pulse  # noqa: E402  (the firmware's default calibration)
 from plancc.formats.planfile import read_plan  # noqa: E402
 from plancc.plan.trajectory import sample  # noqa: E402
-
-# the firmware's default calibration (docs/firmware.md): the thesis' nominal table
-CAL = {"left": ((90.0, 1450.0), (180.0, 2250.0)), "right": ((0.0, 1025.0), (90.0, 1825.0))}
-
-
-def pulse(psi_rad: float, palm: str) -> float:
-    (a0, p0), (a1, p1) = CAL[palm]
-    deg = psi_rad * 180.0 / 3.141592653589793
-    return p0 + (deg - a0) * (p1 - p0) / (a1 - a0)
 
 
 def main() -> int:

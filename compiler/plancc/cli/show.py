@@ -61,6 +61,32 @@ def _csv_lines(rows) -> str:
     return "".join(",".join(f"{x:.9g}" for x in r) + "\n" for r in rows.tolist())
 
 
+def _servo_cal(args) -> dict:
+    """The servo table of --cal-left / --cal-right (default: the firmware's)."""
+    from plancc.device.servo import NOMINAL_CAL, parse_points
+
+    cal = dict(NOMINAL_CAL)
+    for palm, text in (("left", args.cal_left), ("right", args.cal_right)):
+        if text is not None:
+            try:
+                cal[palm] = parse_points(text)
+            except ValueError as e:
+                raise ArgumentError("plancc trajectory", f"--cal-{palm}", str(e)) from None
+    return cal
+
+
+def _with_pulses(rows, cal):
+    """The rows with the two servo pulses (us) appended, as the firmware computes them."""
+    import numpy as np
+
+    from plancc.device.servo import pulse_us
+
+    rows = np.asarray(rows, dtype=float)
+    left = [pulse_us(p, "left", cal) for p in rows[:, 3]]
+    right = [pulse_us(p, "right", cal) for p in rows[:, 4]]
+    return np.column_stack([rows, left, right])
+
+
 def _cmd_trajectory(args) -> int:
     plan, _pid = api.load_plan(args.plan)
     rate = args.rate
@@ -72,9 +98,13 @@ def _cmd_trajectory(args) -> int:
                 raise ArgumentError("plancc", "--rate",
                                     f"{n} samples at {rate:g} Hz is over the limit of {MAX_CSV_ROWS}; "
                                     f"lower the rate")
-            out.write(",".join(tr.COLUMNS) + "\n")
+            cal = _servo_cal(args) if args.pulses else None
+            out.write(",".join(tr.COLUMNS + (("pulse_left_us", "pulse_right_us") if cal else ())) + "\n")
             for k0 in range(0, n, _CHUNK):
-                out.write(_csv_lines(tr.sample_rows(plan, rate, k0, min(n, k0 + _CHUNK), segs)))
+                rows = tr.sample_rows(plan, rate, k0, min(n, k0 + _CHUNK), segs)
+                if cal:
+                    rows = _with_pulses(rows, cal)
+                out.write(_csv_lines(rows))
         else:
             ext = tr.palm_extremes(plan)
             total = tr.duration(plan)
@@ -114,6 +144,13 @@ def add_trajectory_parser(subparsers):
                    help=f"samples per second, > 0 and <= {MAX_RATE:g} (default {DEFAULT_RATE:g})")
     p.add_argument("--csv", action="store_true",
                    help="print the samples as CSV t,phi,beta,psi_left,psi_right (s, rad)")
+    p.add_argument("--pulses", action="store_true",
+                   help="with --csv: add the servo pulses pulse_left_us,pulse_right_us the firmware "
+                        "sends for each sample (its default calibration, or --cal-left/--cal-right)")
+    p.add_argument("--cal-left", metavar="DEG:US,DEG:US", default=None,
+                   help="with --pulses: the left servo's two calibration points (default 90:1450,180:2250)")
+    p.add_argument("--cal-right", metavar="DEG:US,DEG:US", default=None,
+                   help="with --pulses: the right servo's two calibration points (default 0:1025,90:1825)")
     p.add_argument("-o", "--output", metavar="FILE", default=None, help="write to FILE instead of stdout")
     p.set_defaults(run=_cmd_trajectory)
     return p
