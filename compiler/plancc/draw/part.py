@@ -56,7 +56,7 @@ def part_figure(geom: PartGeometry, outline=None, name: str = "", units: str = "
     from matplotlib.lines import Line2D
     from matplotlib.patches import Polygon
 
-    fig = new_figure(6.0, 5.6)
+    fig = new_figure(6.0, 6.0)
     ax = fig.add_subplot(1, 1, 1)
     pts = geom.hull if outline is None else np.asarray(outline, dtype=float)
     ax.add_patch(Polygon(pts, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.0, zorder=2))
@@ -95,11 +95,12 @@ def part_figure(geom: PartGeometry, outline=None, name: str = "", units: str = "
         ax.set_ylabel(f"y ({units})")
     n_stable = sum(e.stable for e in labels)
     ax.set_title(f"{name or 'part'}: {geom.n} hull edges, {n_stable} stable", fontsize=11)
-    ax.legend(handles=[Line2D([], [], color=STABLE_COLOR, lw=2.6, label="stable edge"),
-                       Line2D([], [], color=UNSTABLE_COLOR, lw=1.6, ls="--", label="unstable edge"),
-                       Line2D([], [], color=CG_COLOR, marker="+", ls="none", ms=10, mew=2, label="CG"),
-                       Line2D([], [], color="#555555", marker="|", ls="none", ms=8,
-                              label="CG's foot on a stable edge")],
-              loc="upper right", fontsize=7, framealpha=0.8)
-    fig.tight_layout()
+    # the legend below the axes: inside, it covered vertex labels
+    fig.legend(handles=[Line2D([], [], color=STABLE_COLOR, lw=2.6, label="stable edge"),
+                        Line2D([], [], color=UNSTABLE_COLOR, lw=1.6, ls="--", label="unstable edge"),
+                        Line2D([], [], color=CG_COLOR, marker="+", ls="none", ms=10, mew=2, label="CG"),
+                        Line2D([], [], color="#555555", marker="|", ls="none", ms=8,
+                               label="CG's foot on a stable edge")],
+               loc="lower center", ncol=4, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0.0, 0.05, 1.0, 1.0))
     return fig
