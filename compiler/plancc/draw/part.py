@@ -56,7 +56,7 @@ def part_figure(geom: PartGeometry, outline=None, name: str = "", units: str = "
     from matplotlib.lines import Line2D
     from matplotlib.patches import Polygon
 
-    fig = new_figure(6.0, 6.0)
+    fig = new_figure(6.0, 5.6)
     ax = fig.add_subplot(1, 1, 1)
     pts = geom.hull if outline is None else np.asarray(outline, dtype=float)
     ax.add_patch(Polygon(pts, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.0, zorder=2))
