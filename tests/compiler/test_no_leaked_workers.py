@@ -56,11 +56,18 @@ def gone_within(pids, seconds: float = 2.0) -> list[int]:
 pytestmark = pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
 
 
+def default_sigint():
+    # a shell starts background jobs with SIGINT ignored, and a Python started
+    # so keeps ignoring it: the child gets the default, as from a terminal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def calibrating(tmp_path):
     env = {**os.environ, "PLANCC_CACHE_DIR": str(tmp_path / "cache")}
     return subprocess.Popen([sys.executable, "-m", "plancc", "compile", str(ROOT / "parts/triangle.json"),
                              "--jobs", "2", "--calib-trials", "4"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=default_sigint)
 
 
 @pytest.mark.parametrize("sig,code,line", [(signal.SIGTERM, 143, "plancc: terminated"),
