@@ -257,7 +257,7 @@ static void pr_fields(struct fw *fw, const char *fmt, const void *base, const ui
     X(jog, 0,                                                                                          \
       "  jog [rel] left|right <deg> move one palm (absolute, or relative with rel)\n"                  \
       "  jog [rel] [phi <deg>] [beta <deg>]\n")                                                        \
-    X(pulse, 0, "  pulse left|right <us>      raw pulse, for calibration\n")                           \
+    X(pulse, 0, "  pulse left|right <us> [force] raw pulse, at the jog speed (force: at once)\n")      \
     X(cal, 0,                                                                                          \
       "  cal left|right <deg>       this pulse is that palm angle (left 90/180, right 0/90)\n"         \
       "  cal show | cal save | cal reset [left|right]\n")                                              \
@@ -271,6 +271,8 @@ static void pr_fields(struct fw *fw, const char *fmt, const void *base, const ui
     X(home, 1, "")                                                                                     \
     X(speed, 0, "")                                                                                    \
     X(set, 0, "  set [name value] | save    options; save stores calibration and options\n")           \
+    X(unlock, 1, "  unlock | version           leave an alarm; firmware, board, plan format, limits\n")  \
+    X(version, 1, "")                                                                                  \
     CONSOLE_EXTRA_COMMANDS(X)
 
 #define CMD_DECL(name, words, help) static uint8_t cmd_##name(struct fw *fw, char **tok, uint8_t n);
@@ -294,20 +296,59 @@ static const char help_text[] FW_ROM = CONSOLE_COMMANDS(CMD_HELP) "real-time: ? 
 
 /* ---- status and reports ------------------------------------------------- */
 
-FW_NOINLINE void console_banner(struct fw *fw) { pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help]\n")); }
+/* the reset causes (hal.h, FW_RESET_*) in the banner */
+static const char w_causes[] FW_ROM = "unknown\0power-on\0external\0watchdog\0brown-out\0ctrl-x\0";
+typedef char causes_in_order[(FW_RESET_POWER_ON == 1u && FW_RESET_EXTERNAL == 2u && FW_RESET_WATCHDOG == 3u &&
+                              FW_RESET_BROWN_OUT == 4u && FW_RESET_CTRL_X == 5u) ? 1 : -1];
 
-/* the names of the exec states (exec.h), then Raw and Hold */
+FW_NOINLINE void console_banner(struct fw *fw)
+{
+    uint8_t c = fw->reset_cause;
+    pr(fw, FW_STR("palmorient " FW_VERSION " ['help' for help] reset:" F_ROM "\n"),
+       word_at(w_causes, c <= FW_RESET_CTRL_X ? c : FW_RESET_UNKNOWN));
+}
+
+void console_alarm(struct fw *fw)
+{
+#if FW_ERROR_TEXTS
+    pr(fw, FW_STR("[alarm:" F_U " " F_ROM "; 'unlock' to go on]\n"), U(fw->alarm), fw_alarm_text(fw->alarm));
+#else
+    pr(fw, FW_STR("[alarm:" F_U "; 'unlock' to go on]\n"), U(fw->alarm));
+#endif
+}
+
+/* what store_load_settings found (settings.h, SET_*), in words: always,
+ * whatever FW_ERROR_TEXTS says (lost settings are never silent) */
+static const char w_settings[] FW_ROM =
+    "ok\0v1 record migrated ('save' stores it as v2)\0none stored: the nominal table\0"
+    "lost (bad CRC): the nominal table\0lost (unknown version): the nominal table\0"
+    "lost (unusable values): the nominal table\0";
+typedef char settings_words_in_order[(SET_OK == 0u && SET_MIGRATED == 1u && SET_NONE == 2u && SET_BAD_CRC == 3u &&
+                                      SET_BAD_VERSION == 4u && SET_BAD_VALUES == 5u) ? 1 : -1];
+
+void console_settings(struct fw *fw, uint8_t found)
+{
+    pr(fw, FW_STR("[settings: " F_ROM "]\n"), word_at(w_settings, found <= SET_BAD_VALUES ? found : SET_BAD_VALUES));
+}
+
+/* the names of the exec states (exec.h), then Raw, Hold, Off and Alarm */
 #define STATE_NAME(name, shown) shown "\0"
-static const char w_states[] FW_ROM = EXEC_STATE_LIST(STATE_NAME) "Raw\0Hold\0";
+static const char w_states[] FW_ROM = EXEC_STATE_LIST(STATE_NAME) "Raw\0Hold\0Off\0Alarm\0";
 #undef STATE_NAME
 #define STATE_RAW EX__COUNT
 #define STATE_HOLD (EX__COUNT + 1u)
+#define STATE_OFF (EX__COUNT + 2u)
+#define STATE_ALARM (EX__COUNT + 3u)
 
 static const char *state_name(const struct fw *fw)
 {
     const struct exec *ex = &fw->ex;
     uint8_t i = ex->state;
-    if (i == EX_IDLE && ex->raw)
+    if (fw->alarm != A_NONE)
+        i = STATE_ALARM;
+    else if (i == EX_IDLE && exec_off(ex))
+        i = STATE_OFF;
+    else if (i == EX_IDLE && ex->raw)
         i = STATE_RAW;
     else if (ex->held && i != EX_IDLE)
         i = STATE_HOLD;
@@ -385,13 +426,24 @@ static FW_NOINLINE void cal_lines(struct fw *fw)
     X(accel_max, accel_max, ACCEL, ", accel <= ", " rad/s^2")                  \
     X(jog_omega, jog_omega, SPEED, ", jog ", " rad/s")                         \
     X(jog_accel, jog_accel, ACCEL, " ", " rad/s^2")                            \
-    X(tick_hz, tick_hz, HZ, ", tick ", " Hz")
+    X(tick_hz, tick_hz, HZ, ", tick ", " Hz")                                  \
+    CONSOLE_LINE_OPTIONS(X)
+#if FW_LINE_IO
+#define CONSOLE_LINE_OPTIONS(X)                                                \
+    X(start_edge, start_edge, INT, ", start edge ", "")                        \
+    X(debounce_ms, debounce_ms, MS, ", debounce ", " ms")
+#else
+#define CONSOLE_LINE_OPTIONS(X) /* no line I/O: no options for it */
+#endif
 
-enum { UNIT_DEG, UNIT_SPEED, UNIT_ACCEL, UNIT_HZ };
+/* INT: an integer from 0 (start_edge: 0 none, 1 rising, 2 falling); MS: ms */
+enum { UNIT_DEG, UNIT_SPEED, UNIT_ACCEL, UNIT_HZ, UNIT_INT, UNIT_MS };
 #define UNIT_CODE_DEG F_DEG /* the control byte (pr) of each unit */
 #define UNIT_CODE_SPEED F_MILLI
 #define UNIT_CODE_ACCEL F_MILLI
 #define UNIT_CODE_HZ F_U
+#define UNIT_CODE_INT F_U
+#define UNIT_CODE_MS F_U
 
 #define OPT_INDEX(name, field, unit, before, after) O_##name,
 enum { CONSOLE_OPTIONS(OPT_INDEX) N_OPTS };
@@ -422,8 +474,12 @@ static void opt_print(struct fw *fw, uint8_t i)
         fmt = FW_STR(UNIT_CODE_HZ " Hz\n");
     else if (u == UNIT_SPEED)
         fmt = FW_STR(UNIT_CODE_SPEED " rad/s\n");
-    else
+    else if (u == UNIT_ACCEL)
         fmt = FW_STR(UNIT_CODE_ACCEL " rad/s^2\n");
+    else if (u == UNIT_MS)
+        fmt = FW_STR(UNIT_CODE_MS " ms\n");
+    else
+        fmt = FW_STR(UNIT_CODE_INT "\n");
     pr_fields(fw, fmt, &fw->set, &opt_off[i]);
 }
 
@@ -441,13 +497,13 @@ static uint8_t cmd_set(struct fw *fw, char **tok, uint8_t n)
         return E_BAD_ARGUMENT;
     u = fw_rom_byte(&opt_unit[i]);
     if (u == UNIT_DEG) {
-        if (!parse_angle(tok[2], &v))
-            return E_BAD_ARGUMENT;
-    } else if (!parse_num(tok[2], u == UNIT_HZ ? 0u : 3u, 1, INT32_C(65535), &v)) {
+        if (!parse_angle(tok[2], &v) || v > INT32_C(32767))
+            return E_BAD_ARGUMENT; /* above 187 deg: not an angle of the record (int16) */
+    } else if (!parse_num(tok[2], u >= UNIT_HZ ? 0u : 3u, u == UNIT_INT ? 0 : 1, INT32_C(65535), &v)) {
         return E_BAD_ARGUMENT;
     }
-    if (i == O_tick_hz && exec_busy(&fw->ex))
-        return E_BUSY;
+    if (exec_busy(&fw->ex))
+        return E_BUSY; /* as Grbl: no settings change while anything moves */
     /* set it in place; the old value back when the settings are unusable */
     f = opt_field(&fw->set, i);
     old = *f;
@@ -504,9 +560,11 @@ static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
     struct exec *ex = &fw->ex;
     uint8_t i = 1, rel, first, w;
     int32_t q[4], v;
+    if (fw->alarm != A_NONE)
+        return E_ALARM;
     if (exec_busy(ex))
         return E_BUSY;
-    if (!ex->pose_known)
+    if (!ex->pose_known || exec_off(ex))
         return E_POSE_UNKNOWN;
     rel = lookup(tok[1], w_jog_modes);
     if (rel != NONE)
@@ -539,16 +597,35 @@ static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+/* pulse left|right <us> [force]: inside the pulse range of the servo's
+ * travel (widened by FW_CAL_MARGIN) and never phi < phi_min against the
+ * other palm's pulse; a ramp at the jog speed, or with `force` at once. */
 static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
 {
-    FW_OPAQUE(fw); /* smaller: fields relative to fw */
+    struct exec *ex = &fw->ex;
     uint8_t ch = channel_of(tok[1]);
-    int32_t tenths;
-    if (n != 3u || ch == NONE || !parse_num(tok[2], 1, INT32_C(5000), INT32_C(25000), &tenths))
+    int32_t tenths, psi, other;
+    uint16_t p;
+    FW_OPAQUE(fw); /* smaller: fields relative to fw */
+    if ((n != 3u && (n != 4u || lookup(tok[3], FW_STR("force\0")) == NONE)) || ch == NONE ||
+        !parse_num(tok[2], 1, INT32_C(5000), INT32_C(25000), &tenths))
         return E_BAD_ARGUMENT;
-    if (exec_busy(&fw->ex))
+    if (fw->alarm != A_NONE)
+        return E_ALARM;
+    if (exec_busy(ex))
         return E_BUSY;
-    exec_raw_pulse(&fw->ex, ch, (uint16_t)((uint16_t)(tenths + 2) / 5u), &fw->set);
+    if (exec_off(ex))
+        return E_POSE_UNKNOWN; /* no pulses yet: `home` first */
+    p = (uint16_t)((uint16_t)(tenths + 2) / 5u);
+    if (!kin_raw_ok(&fw->set.cal[ch], p, &psi))
+        return E_SOFT_LIMIT;
+    other = kin_angle_of_pulse(&fw->set.cal[ch ^ 1u], ex->pulse[ch ^ 1u]);
+    if ((ch == HAL_PWM_LEFT ? psi - other : other - psi) < (int32_t)fw->set.phi_min)
+        return E_SOFT_LIMIT; /* the palms would close below phi_min (or cross) */
+    if (n == 4u)
+        exec_raw_pulse(ex, ch, p, &fw->set);
+    else
+        exec_raw_move(ex, ch, p, &fw->set);
     return E_OK;
 }
 
@@ -572,7 +649,7 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
         return E_OK;
     }
     if (n == 2u && sub == CAL_save)
-        return store_save_settings(&fw->st, &fw->set);
+        return cmd_save(fw, tok, n);
     if ((n == 2u || n == 3u) && sub == CAL_reset) {
         if (exec_busy(&fw->ex))
             return E_BUSY;
@@ -583,7 +660,8 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
             if (n == 2u || c == ch)
                 settings_default_cal(&fw->set, c);
         /* the servos stay where they are; the pose follows the new table */
-        exec_raw_pulse(&fw->ex, HAL_PWM_LEFT, fw->ex.pulse[HAL_PWM_LEFT], &fw->set);
+        if (!exec_off(&fw->ex))
+            exec_raw_pulse(&fw->ex, HAL_PWM_LEFT, fw->ex.pulse[HAL_PWM_LEFT], &fw->set);
         cal_lines(fw);
         return E_OK;
     }
@@ -600,6 +678,8 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
             return E_BAD_ARGUMENT;
         if (exec_busy(&fw->ex))
             return E_BUSY;
+        if (exec_off(&fw->ex))
+            return E_POSE_UNKNOWN; /* no pulse to record */
         /* the two-point method: this pulse is the palm angle a; it replaces
          * the stored point nearer in angle */
         c = fw_abs32(a - cal.a0) > fw_abs32(a - cal.a1);
@@ -652,6 +732,8 @@ static uint8_t cmd_plan(struct fw *fw, char **tok, uint8_t n)
     (void)n;
     if (lookup(tok[1], FW_STR("info\0")) == NONE)
         return E_UNKNOWN_COMMAND;
+    if (exec_busy(&fw->ex))
+        return E_BUSY; /* its checks take up to ~0.2 s on the Uno: not while the ticks must run */
     fit = plan_fit(fw, &src);
     if (fit == E_NO_PLAN) {
         pr(fw, FW_STR("plan: none\n"));
@@ -683,10 +765,12 @@ static uint8_t cmd_run(struct fw *fw, char **tok, uint8_t n)
     uint8_t err;
     if (n > 2u || (n == 2u && !parse_num(tok[1], 0, 0, INT32_C(65535), &count)))
         return E_BAD_ARGUMENT;
+    if (fw->alarm != A_NONE)
+        return E_ALARM;
     if (exec_busy(&fw->ex))
         return E_BUSY;
-    if (!fw->ex.pose_known)
-        return E_POSE_UNKNOWN;
+    if (!fw->ex.pose_known && !exec_off(&fw->ex))
+        return E_POSE_UNKNOWN; /* from the outputs off it jumps to the loading pose (exec_run) */
     err = plan_fit(fw, &src);
     if (err != E_OK)
         return err;
@@ -694,10 +778,21 @@ static uint8_t cmd_run(struct fw *fw, char **tok, uint8_t n)
     return E_OK;
 }
 
+#if FW_LINE_IO
+void console_start(struct fw *fw)
+{
+    uint8_t err = cmd_run(fw, 0, 1);
+    if (err != E_OK)
+        pr(fw, FW_STR("[start refused: error:" F_U "]\n"), U(err));
+}
+#endif
+
 static uint8_t cmd_home(struct fw *fw, char **tok, uint8_t n)
 {
     (void)tok;
     (void)n;
+    if (fw->alarm != A_NONE)
+        return E_ALARM;
     if (exec_busy(&fw->ex))
         return E_BUSY;
     fw->con.act = FW_ACT_HOME; /* the home pose is fw.c's (the active plan) */
@@ -732,7 +827,34 @@ static uint8_t cmd_save(struct fw *fw, char **tok, uint8_t n)
 {
     (void)tok;
     (void)n;
+    if (exec_busy(&fw->ex))
+        return E_BUSY; /* the EEPROM writes block (~0.16 s on the Uno): never while anything moves */
     return store_save_settings(&fw->st, &fw->set);
+}
+
+static uint8_t cmd_unlock(struct fw *fw, char **tok, uint8_t n)
+{
+    (void)tok;
+    (void)n;
+    fw->alarm = A_NONE;
+    return E_OK;
+}
+
+/* One line for a host (plancc flash): the firmware, the board, the plan
+ * format it reads and its limits, in plan.bin's units as decimals (rad,
+ * rad/s, rad/s^2: exact, 4 and 3 decimals). */
+static uint8_t cmd_version(struct fw *fw, char **tok, uint8_t n)
+{
+    const struct settings *s = &fw->set;
+    (void)tok;
+    (void)n;
+    pr(fw, FW_STR("version " FW_VERSION " board:" FW_BOARD " plan:" F_U " steps:" F_U " bytes:" F_U " settings:" F_U
+                  " phi_min:" F_FIX4 " left:" F_FIX4 ".." F_FIX4 " right:" F_FIX4 ".." F_FIX4 " omega_max:" F_MILLI
+                  " accel_max:" F_MILLI " tick_hz:" F_U " rig_phi_min:" F_FIX4 "\n"),
+       U(PLAN_VERSION), U(PLAN_MAX_STEPS), U(PLAN_MAX_SIZE), U(SETTINGS_VERSION), A(s->phi_min), A(s->cal[0].lo),
+       A(s->cal[0].hi), A(s->cal[1].lo), A(s->cal[1].hi), A(s->omega_max), A(s->accel_max), U(s->tick_hz),
+       A(FW_RIG_PHI_MIN));
+    return E_OK;
 }
 
 static uint8_t cmd_status(struct fw *fw, char **tok, uint8_t n)

@@ -28,8 +28,16 @@ uint8_t console_byte(struct fw *fw, uint8_t c);
 uint8_t console_line(struct fw *fw, char *line);
 /* The status line (`status`, `?`). */
 void console_status(struct fw *fw);
-/* The banner (power-up, Ctrl-X). */
+/* The banner (power-up, Ctrl-X), with the reset cause. */
 void console_banner(struct fw *fw);
+/* `[alarm:<code> <text>; 'unlock' to go on]` for the alarm in effect. */
+void console_alarm(struct fw *fw);
+/* `[settings: ...]`: what store_load_settings found (SET_*), in words. */
+void console_settings(struct fw *fw, uint8_t found);
+#if FW_LINE_IO
+/* The start input's edge: one run, as `run` (a refusal is printed). */
+void console_start(struct fw *fw);
+#endif
 
 /* Forget the line being received (Ctrl-X). */
 static inline void console_discard(struct console *con)

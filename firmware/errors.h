@@ -24,6 +24,8 @@
     X(E_STORAGE, 9, "storage write failed")                                    \
     X(E_POSE_UNKNOWN, 10, "palm pose unknown: use home")                       \
     /* 11: not used (`resume` without a hold answers ok) */                    \
+    X(E_RIG_LIMIT, 12, "beyond the rig's hard limits")                         \
+    X(E_ALARM, 13, "alarm: type unlock first")                                 \
     /* plan format (docs/plan-format.md, "Errors") */                          \
     X(E_PLAN_SIZE, 20, "plan: length outside 36..448 or not 32+8n")            \
     X(E_PLAN_MAGIC, 21, "plan: bad magic")                                     \
@@ -61,6 +63,25 @@ enum fw_error {
     E__END
 };
 
+/* The alarms (Grbl's ALARM:n): after one of these the firmware refuses
+ * every command that moves a palm (error:13) until `unlock`. Shown as
+ * `[alarm:<code> <text>]` when raised, `Alarm` in the status line. Codes
+ * are stable, as the error codes. */
+#define FW_ALARM_LIST(X)                                                       \
+    X(A_NONE, 0, "none")                                                       \
+    X(A_RESET_MOVING, 1, "reset while moving: the palms may be anywhere")      \
+    X(A_WATCHDOG, 2, "watchdog reset: the firmware was stuck")                 \
+    X(A_BROWN_OUT, 3, "brown-out reset: the supply sagged")                    \
+    X(A_SETTINGS_LOST, 4, "settings lost: the nominal table is in use")        \
+    X(A_LATE_TICKS, 5, "ticks ran late: motion stopped")
+
+enum fw_alarm {
+#define FW_ALARM_ENUM(name, code, text) name = code,
+    FW_ALARM_LIST(FW_ALARM_ENUM)
+#undef FW_ALARM_ENUM
+    A__END
+};
+
 /* With FW_ERROR_TEXTS 0 (fw_config.h) the console prints `error:<code>`
  * only and the texts are left out of the image: `plancc`
  * (compiler/plancc/device/framing.py) and docs/console.md give the text of a code. */
@@ -68,6 +89,8 @@ enum fw_error {
 /* Text of an error code, a string in ROM (FW_ROM); "unknown error" for codes
  * not in the list. */
 const char *fw_error_text(uint8_t code);
+/* Text of an alarm code (FW_ALARM_LIST), in ROM. */
+const char *fw_alarm_text(uint8_t code);
 #endif
 
 #endif

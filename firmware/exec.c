@@ -48,8 +48,9 @@ static EXEC_NOINLINE int32_t clamp_q3(int32_t p3)
 /* Q3 to the Q19 of ex->base, plus 1/2 for the rounding */
 static uint32_t q19(int32_t p3) { return ((uint32_t)p3 << 16) + (UINT32_C(1) << 18); }
 
-/* Each servo's pulse along the move, from the calibration. */
-static void prepare_pulses(struct move *m, const struct settings *s)
+/* Each servo's pulse along the move, from the calibration; or, with raw
+ * (a raw pulse's ramp), straight from raw[ch] to raw[2 + ch] (0.5 us). */
+static void prepare_pulses(struct move *m, const struct settings *s, const uint16_t *raw)
 {
     const struct seg *g = &m->seg;
     /* 2 psi = pi + 2 beta +- phi: + for the left palm, - for the right one */
@@ -59,15 +60,23 @@ static void prepare_pulses(struct move *m, const struct settings *s)
     for (ch = 0; ch < 2u; ch++) {
         const struct servo_cal *c = &s->cal[ch];
         struct move_servo *v = &m->sv[ch];
-        int32_t p0 = clamp_q3(kin_pulse_line(c, a + phi0, 3)), p1 = clamp_q3(kin_pulse_line(c, b + phi1, 3));
-        int16_t d3 = clamp16(p1 - p0);
+        int32_t p0, p1;
+        int16_t d3;
+        if (raw) {
+            p0 = INT32_C(8) * raw[ch];
+            p1 = INT32_C(8) * raw[2u + ch];
+        } else {
+            p0 = clamp_q3(kin_pulse_line(c, a + phi0, 3));
+            p1 = clamp_q3(kin_pulse_line(c, b + phi1, 3));
+        }
+        d3 = clamp16(p1 - p0);
         /* u_a d3 rounded (u_a <= 1/2; >> of a negative value: arithmetic in gcc and clang) */
         int16_t acc = (int16_t)((smul16(d3, (uint16_t)g->u_a) + INT32_C(32768)) >> 16);
         v->p0 = q19(p0);
         v->p1 = q19(p1);
         v->acc = acc;
         v->cru = clamp16((int32_t)d3 - 2 * (int32_t)acc);
-        v->pend = kin_pulse(c, b + phi1);
+        v->pend = raw ? raw[2u + ch] : kin_pulse(c, b + phi1);
         phi0 = -phi0;
         phi1 = -phi1;
     }
@@ -75,7 +84,7 @@ static void prepare_pulses(struct move *m, const struct settings *s)
 
 /* A move from the start already in m->seg (phi0, beta0) to (phi1, beta1). */
 static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi1, int32_t beta1, uint16_t omega, uint16_t accel,
-                                       uint32_t hold_us, const struct settings *s)
+                                       uint32_t hold_us, const struct settings *s, const uint16_t *raw)
 {
     struct seg *g = &m->seg;
     g->dphi = phi1 - g->phi0;
@@ -91,7 +100,7 @@ static EXEC_NOINLINE void prepare_move(struct move *m, int32_t phi1, int32_t bet
     m->hold_us = hold_us;
     m->r_a = seg_recip(g->t_a, &m->rf_a);
     m->r_c = seg_recip(g->t_c, &m->rf_c);
-    prepare_pulses(m, s);
+    prepare_pulses(m, s, raw);
 }
 
 /* ---- the tick's phase machine ---- */
@@ -255,6 +264,7 @@ void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz)
     ex->tick_us_part = (uint16_t)(ex->tick_us % 1000u);
     rcp = UINT32_C(16777216) / ex->tick_us; /* < 2^16 for every allowed rate (<= 500 Hz) */
     ex->tick_rcp = (uint16_t)(rcp > 65535u ? 65535u : rcp);
+    ex->frame_ticks = (uint8_t)((UINT32_C(19999) + ex->tick_us) / ex->tick_us); /* 1 ... 10 */
     step = (uint16_t)((uint32_t)EXEC_RATE_ONE * ex->tick_us / EXEC_RAMP_US);
     ex->ramp_step = step == 0u ? 1u : step;
     if (ex->state != EX_IDLE && ex->phase < EXEC_PH_DWELL)
@@ -287,9 +297,9 @@ FW_NOINLINE void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const str
 }
 
 /* A move at the jog speed from the pose to (phi1, beta1), then hold_us:
- * the current move, in `state`. */
+ * the current move, in `state` (raw: prepare_pulses). */
 static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi1, int32_t beta1, uint32_t hold_us,
-                                     const struct settings *s)
+                                     const struct settings *s, const uint16_t *raw)
 {
     struct move *m;
     if (ex->state == EX_IDLE)
@@ -299,9 +309,11 @@ static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi
     m = cur_mv(ex);
     m->seg.phi0 = ex->phi;
     m->seg.beta0 = ex->beta;
-    prepare_move(m, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s);
+    prepare_move(m, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s, raw);
     ex->pose_known = 1;
     ex->raw = 0;
+    ex->raw_move = 0;
+    ex->homing = 0;
     ex->state = state;
     run_phases(ex, EXEC_PH_ACC, 0);
     if (ex->phase == EXEC_PH_END) { /* already there: the move ends on the next tick */
@@ -313,7 +325,30 @@ static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi
 
 void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
-    start_move(ex, EX_MOVE, phi, beta, 0, s);
+    start_move(ex, EX_MOVE, phi, beta, 0, s, 0);
+}
+
+#define SETTLE_US ((uint32_t)FW_SETTLE_MS * UINT32_C(1000))
+
+void exec_settle(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
+{
+    exec_jump(ex, phi, beta, s);
+    start_move(ex, EX_MOVE, phi, beta, SETTLE_US, s, 0);
+}
+
+void exec_raw_move(struct exec *ex, uint8_t channel, uint16_t half_us, const struct settings *s)
+{
+    uint16_t r[4]; /* from (left, right), to (left, right) */
+    int32_t psi[2], phi, beta;
+    uint8_t o = channel ^ 1u;
+    r[0] = r[2] = ex->pulse[0];
+    r[1] = r[3] = ex->pulse[1];
+    r[2u + channel] = half_us;
+    psi[channel] = kin_angle_of_pulse(&s->cal[channel], half_us);
+    psi[o] = kin_angle_of_pulse(&s->cal[o], ex->pulse[o]);
+    kin_pose_from_palms(psi[0], psi[1], &phi, &beta);
+    start_move(ex, EX_MOVE, phi, beta, 0, s, r);
+    ex->raw_move = 1;
 }
 
 static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, int32_t beta)
@@ -324,6 +359,7 @@ static EXEC_NOINLINE uint32_t approach_hold(const struct exec *ex, int32_t phi, 
 void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr *h, uint16_t count,
               const struct settings *s)
 {
+    uint32_t hold;
     FW_OPAQUE(h); /* smaller: relative to h */
     ex->plan = *src;
     ex->step_count = h->step_count;
@@ -335,8 +371,15 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
     ex->run_no = 1;
     ex->step = 0;
     exec_sync_pose(ex);
+    if (exec_off(ex)) {
+        /* the first pulses: at the loading pose at once, then time to get there */
+        exec_jump(ex, ex->load_phi, ex->load_beta, s);
+        hold = SETTLE_US;
+    } else {
+        hold = approach_hold(ex, ex->phi, ex->beta);
+    }
     /* the approach; at the loading pose already, the plan starts on the next tick */
-    start_move(ex, EX_APPROACH, ex->load_phi, ex->load_beta, approach_hold(ex, ex->phi, ex->beta), s);
+    start_move(ex, EX_APPROACH, ex->load_phi, ex->load_beta, hold, s, 0);
     ex->next_ok = prepare_next(ex, s); /* the first step, now rather than in a tick */
 }
 
@@ -363,7 +406,7 @@ static EXEC_NOINLINE uint8_t prepare_next(struct exec *ex, const struct settings
     } else {
         return 0;
     }
-    prepare_move(m, st.phi, st.beta, st.omega, accel, hold, s);
+    prepare_move(m, st.phi, st.beta, st.omega, accel, hold, s, 0);
     return 1;
 }
 
@@ -481,7 +524,7 @@ static EXEC_NOINLINE void note_event(struct exec *ex, uint8_t ev)
     sync_uptime(ex);
     ex->events |= ev;
     ex->ev_run = ex->run_no;
-    if (ev != EXEC_EV_MOVE_DONE)
+    if (ev <= EXEC_EV_RUN_DONE)
         ex->ev_t[ev == EXEC_EV_RUN_START] = ex->uptime;
 }
 
@@ -514,7 +557,8 @@ static EXEC_NOINLINE void cross(struct exec *ex, const struct settings *s, uint3
                 ex->step++;
                 note_event(ex, EXEC_EV_RUN_DONE);
             } else {
-                note_event(ex, EXEC_EV_MOVE_DONE);
+                note_event(ex, ex->homing ? EXEC_EV_HOME_DONE : EXEC_EV_MOVE_DONE);
+                ex->raw = ex->raw_move; /* a raw pulse's ramp: the pulses are the asked ones */
             }
             go_idle(ex);
             return;

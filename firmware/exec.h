@@ -43,7 +43,8 @@ enum exec_state {
 /* Events for the console to report (flags). */
 #define EXEC_EV_RUN_START 0x01u
 #define EXEC_EV_RUN_DONE 0x02u
-#define EXEC_EV_MOVE_DONE 0x04u
+#define EXEC_EV_MOVE_DONE 0x04u /* a jog or a raw pulse's ramp ended */
+#define EXEC_EV_HOME_DONE 0x08u /* the move to the home pose (or the settling after its jump) ended */
 
 /* One move (a plan step, a jog, the approach) prepared for the tick
  * (exec_tick does no division and no 64-bit arithmetic): the segment, the
@@ -108,6 +109,9 @@ struct exec {
     uint8_t held;         /* hold requested (rate going or gone to 0) */
     uint8_t pose_known;   /* phi/beta describe where the palms are */
     uint8_t raw;          /* outputs come from `pulse`, not from phi/beta */
+    uint8_t raw_move;     /* the current move is a raw pulse's ramp: raw when it ends */
+    uint8_t homing;       /* the current move is `home`'s: EXEC_EV_HOME_DONE when it ends */
+    uint8_t frame_ticks;  /* ticks in a servo frame (20 ms), rounded up: how late a tick is late (fw.c) */
     uint8_t override_pct; /* speed override, 1 ... 100 */
     uint8_t step;         /* current plan step */
     uint8_t events;       /* EXEC_EV_* not yet reported */
@@ -133,18 +137,33 @@ struct exec {
     struct move mv[2];    /* the current move and the next one (exec_poll prepares it) */
 };
 
+/* The outputs off (pulse 0: no pulses, hobby servos go limp) and the pose
+ * unknown, until exec_jump, exec_settle or exec_run from that state. */
 void exec_init(struct exec *ex, uint16_t tick_hz);
 void exec_set_tick_hz(struct exec *ex, uint16_t tick_hz);
-/* Put the palms at a pose at once (power-up, home from an unknown pose). */
+/* Put the palms at a pose at once (the pulses jump there). */
 void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s);
+/* exec_jump, then stay there for FW_SETTLE_MS as a move (EX_MOVE): the
+ * servos reach the pose at their own speed (from the outputs off, or an
+ * unknown pose) before anything else may move. */
+void exec_settle(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s);
+/* Are the outputs off (the power-up state)? */
+static inline uint8_t exec_off(const struct exec *ex) { return ex->pulse[0] == 0u; }
 /* Move to a pose at the jog speed. The caller checked the soft limits. */
 void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s);
-/* Run a decoded and checked plan `count` times (0: until stopped). */
+/* Run a decoded and checked plan `count` times (0: until stopped). From
+ * the outputs off the palms jump to the loading pose and settle there for
+ * FW_SETTLE_MS first. */
 void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr *h, uint16_t count,
               const struct settings *s);
-/* Raw pulse on one channel (calibration); the pose becomes what the
- * inverse calibration says, or unknown outside the soft limits. */
+/* Raw pulse on one channel (calibration), at once; the pose becomes what
+ * the inverse calibration says, or unknown outside the soft limits. The
+ * caller checked the limits (console.c, cmd_pulse). */
 void exec_raw_pulse(struct exec *ex, uint8_t channel, uint16_t half_us, const struct settings *s);
+/* The same as a ramp: the pulse moves from where it is to half_us at the
+ * jog speed and acceleration (that palm moving, the other one held), as
+ * a move (EX_MOVE); raw when it ends. The outputs must be on. */
+void exec_raw_move(struct exec *ex, uint8_t channel, uint16_t half_us, const struct settings *s);
 void exec_hold(struct exec *ex);
 void exec_resume(struct exec *ex);
 void exec_stop(struct exec *ex);

@@ -1,6 +1,8 @@
 /* The core's entry points: init, receive, poll, tick (fw.h). fw_poll is the
  * only caller of the console (console.c) and the upload (upload.c), and
- * carries out the action each returns (fw_action.h). */
+ * carries out the action each returns (fw_action.h). Here too: the alarm
+ * state (raised at power-up, by late ticks), the late-tick count, the
+ * line I/O. */
 #include "fw.h"
 #include "console.h"
 #include "errors.h"
@@ -26,37 +28,64 @@ void fw_reload_plan(struct fw *fw)
 }
 
 /* To the home pose: the stored plan's loading pose (when the calibration
- * reaches it), else phi 90 deg, beta 0. A move at the jog speed, or from
- * an unknown pose (power-up, raw pulses outside the travel) a jump. */
+ * reaches it), else phi 90 deg, beta 0. A move at the jog speed; from the
+ * outputs off or an unknown pose the pulses jump there and settle
+ * (exec_settle). [home done] when it ends. */
 static void go_home(struct fw *fw)
 {
     int32_t phi = DEFAULT_HOME_PHI, beta = 0;
     if (fw->st.active != ST_NONE) {
         int32_t p = fw->plan.load_phi, b = fw->plan.load_beta;
-        if (kin_in_cone(p, b) && kin_palms_in_range(fw->set.cal, p, b)) {
+        if (kin_in_cone(p, b) && p >= (int32_t)fw->set.phi_min && kin_palms_in_range(fw->set.cal, p, b)) {
             phi = p;
             beta = b;
         }
     }
-    if (fw->ex.pose_known)
+    if (fw->ex.pose_known && !exec_off(&fw->ex))
         exec_move_to(&fw->ex, phi, beta, &fw->set);
     else
-        exec_jump(&fw->ex, phi, beta, &fw->set);
+        exec_settle(&fw->ex, phi, beta, &fw->set);
+    fw->ex.homing = 1;
+}
+
+/* An alarm from now on (docs/console.md, "Alarms"): motion stops where it
+ * is, and every command that moves a palm answers error:13 until `unlock`. */
+static FW_NOINLINE void raise_alarm(struct fw *fw, uint8_t code)
+{
+    exec_stop(&fw->ex);
+    fw->alarm = code;
+    console_alarm(fw);
 }
 
 void fw_init(struct fw *fw)
 {
     uint8_t *p = (uint8_t *)fw;
     uint16_t i;
+    uint8_t cause, set;
     for (i = 0; i < sizeof *fw; i++)
         p[i] = 0;
+    cause = hal_reset_cause();
     store_init(&fw->st);
-    store_load_settings(&fw->st, &fw->set);
-    exec_init(&fw->ex, fw->set.tick_hz); /* the pose unknown: go_home jumps */
+    set = store_load_settings(&fw->st, &fw->set);
+    exec_init(&fw->ex, fw->set.tick_hz); /* the outputs off, the pose unknown */
     hal_tick_set_rate(fw->set.tick_hz);
     fw_reload_plan(fw);
-    go_home(fw);
+#if FW_LINE_IO
+    fw->line.outputs = 0xFFu;
+    fw->line.raw = fw->line.level = hal_line_start() ? 1u : 0u; /* an input held at power-up is no edge */
+#endif
+    fw->reset_cause = (uint8_t)(cause & (uint8_t)~FW_RESET_MOVING);
     console_banner(fw);
+    if (set != SET_OK)
+        console_settings(fw, set);
+    if (set > SET_NONE)
+        raise_alarm(fw, A_SETTINGS_LOST);
+    if (cause & FW_RESET_MOVING)
+        raise_alarm(fw, A_RESET_MOVING);
+    else if (fw->reset_cause == FW_RESET_WATCHDOG)
+        raise_alarm(fw, A_WATCHDOG);
+    else if (fw->reset_cause == FW_RESET_BROWN_OUT)
+        raise_alarm(fw, A_BROWN_OUT);
 }
 
 void fw_rx_byte(struct fw *fw, uint8_t byte)
@@ -90,6 +119,34 @@ void fw_rx_byte(struct fw *fw, uint8_t byte)
     r->buf[r->head] = byte;
     r->head = next;
 }
+
+#if FW_LINE_IO
+/* The start input debounced on the uptime (steady for debounce_ms), its
+ * edge starting one run as `run` would (when idle, with no alarm, and the
+ * plan fitting: else [start refused: error:<code>]); the ready and fault
+ * outputs from the state. */
+static void line_poll(struct fw *fw)
+{
+    struct line *l = &fw->line;
+    uint8_t v = hal_line_start() ? 1u : 0u, out;
+    uint32_t now = fw->ex.uptime.ms;
+    if (v != l->raw) {
+        l->raw = v;
+        l->since_ms = now;
+    } else if (v != l->level && (uint32_t)(now - l->since_ms) >= fw->set.debounce_ms) {
+        l->level = v;
+        if (fw->set.start_edge == (v ? SETTINGS_START_RISING : SETTINGS_START_FALLING) && !fw->rx.binary)
+            console_start(fw); /* not in upload mode: the line carries frames */
+    }
+    out = (uint8_t)((fw->alarm != A_NONE) << 1);
+    if (!out && !exec_busy(&fw->ex) && fw->st.active != ST_NONE && !fw->rx.binary)
+        out = 1u;
+    if (out != l->outputs) {
+        l->outputs = out;
+        hal_line_outputs((uint8_t)(out & 1u), (uint8_t)(out >> 1));
+    }
+}
+#endif
 
 /* What the console or the upload returned, carried out before the next
  * byte is read (the upload's frames may follow `upload` in the ring). */
@@ -127,6 +184,14 @@ static void report_events(struct fw *fw)
     uint8_t ev = ex->events;
     uint8_t i;
     ex->events = 0;
+    if (ev & EXEC_EV_HOME_DONE) {
+        out_rom(o, FW_STR("[home done]"));
+        out_nl(o);
+    }
+    if (ev & EXEC_EV_MOVE_DONE) {
+        out_rom(o, FW_STR("[jog done]"));
+        out_nl(o);
+    }
     /* in time order: a run that ended (ev_t[0]) before the next one
      * started (ev_t[1]) */
     for (i = 0; i < 2u; i++) {
@@ -155,7 +220,8 @@ void fw_poll(struct fw *fw)
         exec_stop(&fw->ex);
         r->tail = r->head; /* a reset discards pending input */
         console_discard(&fw->con);
-        console_banner(fw);
+        fw->reset_cause = FW_RESET_CTRL_X;
+        console_banner(fw); /* an alarm stays (Grbl's) */
     }
     if (r->rt_hold) {
         r->rt_hold = 0;
@@ -171,6 +237,9 @@ void fw_poll(struct fw *fw)
     }
     if (fw->ex.events)
         report_events(fw);
+#if FW_LINE_IO
+    line_poll(fw);
+#endif
     a = r->binary ? upload_poll(fw) : FW_ACT_NONE;
     for (;;) {
         uint8_t c;
@@ -190,9 +259,47 @@ void fw_poll(struct fw *fw)
     exec_poll(&fw->ex, &fw->set); /* the next move, off the tick (after the replies) */
 }
 
-void fw_tick(struct fw *fw) { exec_tick(&fw->ex, &fw->set); }
+void fw_tick(struct fw *fw)
+{
+    if (fw->skip) {
+        /* a backlog that built up while nothing moved: only the time */
+        fw->skip--;
+        fw->ex.ticks++;
+        return;
+    }
+    exec_tick(&fw->ex, &fw->set);
+    fw->moved = exec_busy(&fw->ex);
+    if (!fw->moved)
+        fw->late = 0; /* the count is per motion */
+}
+
+void fw_tick_late(struct fw *fw, uint8_t due)
+{
+    uint8_t n = fw->ex.frame_ticks;
+    if (due < 2u)
+        return;
+    if (!fw->moved) {
+        fw->skip = (uint8_t)(due - 1u);
+        return;
+    }
+    if (due > n) {
+        /* the oldest due - n of them ran a servo frame or more late */
+        uint8_t late = (uint8_t)(due - n);
+        fw->late = (uint8_t)((unsigned)fw->late + late > 255u ? 255u : (unsigned)fw->late + late);
+        if (fw->late > FW_LATE_TICKS_MAX) {
+            raise_alarm(fw, A_LATE_TICKS);
+            fw->skip = (uint8_t)(due - 1u);
+        }
+    }
+}
 
 uint8_t fw_busy(const struct fw *fw) { return exec_busy(&fw->ex); }
+
+void fw_banner(struct fw *fw)
+{
+    if (!fw->rx.binary)
+        console_banner(fw);
+}
 
 uint8_t fw_rx_room(const struct fw *fw)
 {

@@ -20,7 +20,14 @@
 #include "store.h"
 #include "upload.h"
 
-#define FW_VERSION "0.1.0"
+#define FW_VERSION "0.2.0"
+#ifndef FW_BOARD
+#ifdef __AVR__
+#define FW_BOARD "uno" /* the name `version` reports; a board may set it (-DFW_BOARD=\"name\") */
+#else
+#define FW_BOARD "host"
+#endif
+#endif
 
 /* real-time characters caught by fw_rx_byte in console mode */
 #define RT_CHAR_STATUS '?'
@@ -38,6 +45,14 @@ struct rx_ring {
     volatile uint8_t binary;   /* upload mode: no real-time characters */
 };
 
+/* The start input (debounced) and the outputs last written (FW_LINE_IO). */
+struct line {
+    uint8_t raw;          /* the input's level at the last look */
+    uint8_t level;        /* its debounced level */
+    uint32_t since_ms;    /* uptime when raw last changed */
+    uint8_t outputs;      /* bit 0 ready, bit 1 fault, as last given to hal_line_outputs; 0xFF: never */
+};
+
 struct fw {  /* members in the order that gives the smallest AVR code (the settings last: 94 bytes less than first) */
     struct store st;
     struct exec ex;
@@ -46,10 +61,21 @@ struct fw {  /* members in the order that gives the smallest AVR code (the setti
     struct upload up;
     struct out out;
     struct plan_hdr plan;  /* the active plan (valid when st.active != ST_NONE) */
+    uint8_t alarm;         /* the alarm in effect (errors.h, FW_ALARM_LIST), A_NONE when none */
+    uint8_t reset_cause;   /* FW_RESET_* (hal.h) of the last reset, for the banner */
+    uint8_t late;          /* ticks that ran late during the motion under way (FW_LATE_TICKS_MAX) */
+    uint8_t skip;          /* ticks of a backlog that only count the time (fw_tick_late) */
+    uint8_t moved;         /* something moved at the last tick */
+#if FW_LINE_IO
+    struct line line;
+#endif
     struct settings set;
 };
 
-/* Load settings and plan, put the palms at the home pose, start the tick. */
+/* Load settings and plan, the outputs off (no pulses until `home` or
+ * `run`), the banner with the reset cause (hal_reset_cause); an alarm
+ * after a reset in motion, a watchdog or brown-out reset, or lost
+ * settings. */
 void fw_init(struct fw *fw);
 /* One received byte; safe to call from the receive interrupt. */
 void fw_rx_byte(struct fw *fw, uint8_t byte);
@@ -57,6 +83,17 @@ void fw_rx_byte(struct fw *fw, uint8_t byte);
 void fw_poll(struct fw *fw);
 /* The periodic tick (hal_tick_set_rate). */
 void fw_tick(struct fw *fw);
+/* From the main loop, before the ticks: `due` (> 1) ticks are due at once
+ * (the main loop fell behind), and the board will now call fw_tick `due`
+ * times. While something moves, the ticks a servo frame or more late
+ * count towards the late-tick alarm (FW_LATE_TICKS_MAX); when nothing
+ * moved at the last tick, all but the last of them only count the time
+ * (a motion that started meanwhile starts at the last one). */
+void fw_tick_late(struct fw *fw, uint8_t due);
+/* The banner again, for a board whose port a terminal opened after the
+ * power-up one went out (the host's pty; an Uno resets instead): not in
+ * upload mode. */
+void fw_banner(struct fw *fw);
 /* Is something moving (the host board runs ticks back to back then)? */
 uint8_t fw_busy(const struct fw *fw);
 /* Free bytes in the receive ring, for boards with flow control (USB, a

@@ -1,7 +1,8 @@
 /* Every size and feature switch of the firmware core, in one place (as
  * Grbl's config.h). Each can be set on the compiler's command line
- * (-DNAME=value); the defaults below are the same on every board unless a
- * line says otherwise ("Uno" is any avr-gcc build, __AVR__). A board's own
+ * (-DNAME=value); the defaults below are the same on every board (the Uno,
+ * any avr-gcc build, has room for all of them in its 28 KB budget:
+ * docs/boards/uno.md). A board's own
  * sizes (the Uno's transmit ring) are in its boards/<name>/main.c. Every
  * other header of the core includes this one first, so that no file reads
  * an option (`#if FW_ERROR_TEXTS`) before it is defined. */
@@ -32,25 +33,50 @@
 /* ---- features ------------------------------------------------------------- */
 
 #ifndef FW_ERROR_TEXTS
-#ifdef __AVR__
-#define FW_ERROR_TEXTS 0 /* Uno: errors as `error:<code>` alone; plancc and docs/console.md give the text */
-#else
-#define FW_ERROR_TEXTS 1 /* host: errors as `error:<code> <text>` (errors.h) */
-#endif
+#define FW_ERROR_TEXTS 1 /* `error:<code> <text>` and `[alarm:<code> <text>]`; 0: the codes alone (1.1 KB less on the Uno) */
 #endif
 #ifndef FW_HELP_TEXT
-#ifdef __AVR__
-#define FW_HELP_TEXT 0 /* Uno: `help` prints the command words on one line */
-#else
-#define FW_HELP_TEXT 1 /* host: `help` prints the usage text (console.c) */
-#endif
+#define FW_HELP_TEXT 1 /* `help` prints the usage text; 0: the command words on one line (0.6 KB less) */
 #endif
 #ifndef FW_CONSOLE_EXTRAS
-#ifdef __AVR__
-#define FW_CONSOLE_EXTRAS 0 /* Uno: no `limits`, and `plan info` stops after id, slot, generation and size */
-#else
-#define FW_CONSOLE_EXTRAS 1 /* host: `limits`, and `plan info` with the header, duration and fit */
+#define FW_CONSOLE_EXTRAS 1 /* `limits`, and `plan info` with the header, duration and fit; 0: neither (0.7 KB less) */
 #endif
+#ifndef FW_LINE_IO
+#define FW_LINE_IO 1 /* line integration: start input, ready and fault outputs (hal_line_*, docs/firmware.md) */
+#endif
+
+/* ---- the rig's hard limits ----------------------------------------------
+ * What the rig itself allows, whatever the settings say: `set` cannot pass
+ * them (error:12), a stored record beyond them is not used, and every path
+ * that moves a palm (plans, jog, home, raw pulses) is held inside the
+ * settings, which are inside these. Angles in 1e-4 rad. The outer ends of
+ * the travel (left <= 180 deg, right >= 0 deg: the palms horizontal) are
+ * the kinematics' own (kin_cal_check). */
+#ifndef FW_RIG_PHI_MIN
+#define FW_RIG_PHI_MIN 3491 /* 20 deg: below this opening the palms (their thickness at the hinge) touch */
+#endif
+#ifndef FW_RIG_LEFT_MIN
+#define FW_RIG_LEFT_MIN 3491 /* the left palm's travel starts at 20 deg or above (the right palm is at >= 0 deg) */
+#endif
+#ifndef FW_RIG_RIGHT_MAX
+#define FW_RIG_RIGHT_MAX 27925 /* the right palm's travel ends at 160 deg or below */
+#endif
+#ifndef FW_CAL_MARGIN
+#define FW_CAL_MARGIN 349 /* 2 deg: a raw pulse (`pulse`) may pass the ends of the configured travel by this much,
+                             so that a calibration point at a travel end is reachable when the table in use is off
+                             there; 0: raw pulses strictly inside the travel. Never phi < phi_min. */
+#endif
+
+/* ---- timing --------------------------------------------------------------- */
+
+#ifndef FW_LATE_TICKS_MAX
+#define FW_LATE_TICKS_MAX 2u /* alarm (motion stopped) when more ticks than this ran late during one motion; a tick
+                                is late when it runs a servo frame (20 ms) or more after it was due (at 50 Hz: the
+                                board found more than one tick due) */
+#endif
+#ifndef FW_SETTLE_MS
+#define FW_SETTLE_MS 1000u /* after the outputs come on (`home`, `run` from the power-up state): the servos reach the
+                              first pulse's pose at their own top speed; nothing else moves meanwhile */
 #endif
 
 /* ---- what the sizes must fit -------------------------------------------- */
@@ -66,6 +92,18 @@
 #endif
 #if OUT_BUF_SIZE < 1u || OUT_BUF_SIZE > 255u
 #error "OUT_BUF_SIZE: 1 ... 255 (hal_serial_write takes 8-bit lengths)"
+#endif
+#if FW_RIG_PHI_MIN < 1 || FW_RIG_PHI_MIN > 5000
+#error "FW_RIG_PHI_MIN: 1 ... 5000 (the default phi_min, 0.5 rad, must be allowed)"
+#endif
+#if FW_RIG_LEFT_MIN > 5236 || FW_RIG_RIGHT_MAX < 26180
+#error "FW_RIG_LEFT_MIN <= 30 deg and FW_RIG_RIGHT_MAX >= 150 deg (the default travel must be allowed)"
+#endif
+#if FW_CAL_MARGIN < 0 || FW_CAL_MARGIN > 1745
+#error "FW_CAL_MARGIN: 0 ... 1745 (10 deg)"
+#endif
+#if FW_LATE_TICKS_MAX > 250u
+#error "FW_LATE_TICKS_MAX: 0 ... 250"
 #endif
 
 #endif

@@ -35,8 +35,34 @@ void hal_storage_write(uint16_t addr, uint8_t value);
 void hal_tick_set_rate(uint16_t hz);
 
 /* Watchdog: the board starts it before fw_init; the core kicks it from
- * fw_poll and during long storage writes. A core stuck for longer than the
- * board's timeout (about 1 s) resets the board. */
+ * fw_poll and during long storage writes, nowhere else (not while waiting
+ * for the serial port: a transmitter that never drains resets the board).
+ * A core stuck for longer than the board's timeout (about 1 s) resets the
+ * board. */
 void hal_watchdog_kick(void);
+
+/* Why the board (re)started, for fw_init: one of FW_RESET_* below, with
+ * FW_RESET_MOVING set when the board's marker says a motion was under way
+ * at the reset. The marker is the board's: a byte in RAM that survives a
+ * reset (on the AVR a .noinit variable; not trusted after a power-on),
+ * which the board sets to fw_busy() after each fw_poll and fw_tick. The
+ * AVR reads MCUSR first thing after the reset (.init3), before clearing it. */
+#define FW_RESET_UNKNOWN 0u
+#define FW_RESET_POWER_ON 1u
+#define FW_RESET_EXTERNAL 2u  /* the reset pin: a button, or the USB bridge's DTR when a terminal opens the port */
+#define FW_RESET_WATCHDOG 3u
+#define FW_RESET_BROWN_OUT 4u
+#define FW_RESET_CTRL_X 5u    /* not a board reset: the console's Ctrl-X (the banner says so) */
+#define FW_RESET_MOVING 0x80u /* flag */
+uint8_t hal_reset_cause(void);
+
+#if FW_LINE_IO
+/* Line integration (docs/firmware.md, "Line I/O"): the start input's
+ * level (1 high, 0 low) as the pin reads it (the core debounces it), and
+ * the two outputs, 1 = active: ready (idle, a plan stored, no alarm:
+ * the feeder takes a part) and fault (an alarm is in effect). */
+uint8_t hal_line_start(void);
+void hal_line_outputs(uint8_t ready, uint8_t fault);
+#endif
 
 #endif

@@ -81,6 +81,13 @@ uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)
     return within(psi2, INT32_C(2) * (c->lo - KIN_PALM_TOL), INT32_C(2) * (c->hi + KIN_PALM_TOL));
 }
 
+uint8_t kin_raw_ok(const struct servo_cal *c, uint16_t pulse, int32_t *psi)
+{
+    int32_t a = kin_angle_of_pulse(c, pulse);
+    *psi = a;
+    return within(a, (int32_t)c->lo - FW_CAL_MARGIN, (int32_t)c->hi + FW_CAL_MARGIN);
+}
+
 uint8_t kin_palms_in_range(const struct servo_cal *cal, int32_t phi, int32_t beta)
 {
     return kin_palm_in_range(&cal[0], kin_psi2_left(phi, beta)) && kin_palm_in_range(&cal[1], kin_psi2_right(phi, beta));

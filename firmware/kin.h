@@ -49,6 +49,10 @@ uint8_t kin_palms_in_range(const struct servo_cal *cal, int32_t phi, int32_t bet
  * |beta| <= beta_max(phi) + 1 unit (docs/plan-format.md), with beta_max
  * rounded to a unit first, as the Python side does? */
 uint8_t kin_in_cone(int32_t phi, int32_t beta);
+/* May a raw pulse (0.5 us, `pulse`) be put on a servo: does the calibration
+ * map it to a palm angle inside the servo's travel widened by
+ * FW_CAL_MARGIN (fw_config.h)? The palm angle (1e-4 rad) into *psi. */
+uint8_t kin_raw_ok(const struct servo_cal *c, uint16_t pulse, int32_t *psi);
 /* Is a calibration usable: angles in 0..180 deg and >= 20 deg apart,
  * pulses in 500..2500 us and different, the travel ends map to pulses in
  * 500..2500 us? 0 when usable, else E_BAD_CALIBRATION. */

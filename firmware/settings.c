@@ -15,7 +15,9 @@ static const struct settings defaults FW_ROM = {
     50000, /* accel_max: 50 rad/s^2 */
     1000,  /* jog_omega: 1 rad/s */
     4000,  /* jog_accel: 4 rad/s^2 */
-    50     /* tick_hz: the servo frame rate */
+    50,    /* tick_hz: the servo frame rate */
+    SETTINGS_START_OFF, /* start_edge: the start input does nothing until set */
+    20     /* debounce_ms */
 };
 
 static void copy_rom(void *to, const void *rom, uint8_t n)
@@ -41,10 +43,17 @@ uint8_t settings_tick_hz_ok(uint16_t hz)
 uint8_t settings_check(const struct settings *s)
 {
     uint8_t ch;
+    FW_OPAQUE(s); /* smaller: fields relative to s */
+    /* the rig first: a travel past it is error:12 even where the calibration would also fail */
+    if (s->phi_min < (uint16_t)FW_RIG_PHI_MIN || s->cal[0].lo < FW_RIG_LEFT_MIN || s->cal[0].hi > KIN_PI ||
+        s->cal[1].lo < 0 || s->cal[1].hi > FW_RIG_RIGHT_MAX)
+        return E_RIG_LIMIT;
     for (ch = 0; ch < 2u; ch++)
         if (kin_cal_check(&s->cal[ch]) != E_OK)
             return E_BAD_CALIBRATION;
-    if (s->phi_min == 0u || s->phi_min >= (uint16_t)KIN_PI)
+    if (s->phi_min >= (uint16_t)KIN_PI)
+        return E_BAD_ARGUMENT;
+    if (s->start_edge > SETTINGS_START_FALLING || s->debounce_ms == 0u || s->debounce_ms > 1000u)
         return E_BAD_ARGUMENT;
     if (s->omega_max == 0u || s->accel_max == 0u || s->jog_omega == 0u || s->jog_accel == 0u)
         return E_BAD_ARGUMENT;
@@ -53,19 +62,20 @@ uint8_t settings_check(const struct settings *s)
     return E_OK;
 }
 
-/* The record holds the 18 16-bit fields of struct settings in struct order,
+/* The record holds the 20 16-bit fields of struct settings in struct order,
  * except that each calibration is stored a0, p0, a1, p1, lo, hi while the
  * struct has a0, a1, p0, p1, lo, hi: word k of the record is a word
  * of the struct: copy_words() maps them. */
-#define SETTINGS_WORDS 18u
-typedef char settings_are_18_words[(sizeof(struct settings) == 2u * SETTINGS_WORDS) ? 1 : -1];
+#define SETTINGS_WORDS 20u
+#define SETTINGS_V1_WORDS 18u /* a v1 record: the words before start_edge */
+typedef char settings_are_20_words[(sizeof(struct settings) == 2u * SETTINGS_WORDS) ? 1 : -1];
 
 /* Record words <-> struct words, in either direction (w is only read when
  * encoding). */
-static void copy_words(uint8_t *rec, uint16_t *w, uint8_t encode)
+static void copy_words(uint8_t *rec, uint16_t *w, uint8_t encode, uint8_t words)
 {
     uint8_t i, j = 0, k;
-    for (i = 0; i < SETTINGS_WORDS; i++) {
+    for (i = 0; i < words; i++) {
         k = i;
         if (i < 12u && (j == 1u || j == 2u))
             k = (uint8_t)(i + 3u - 2u * j); /* 1 <-> 2 */
@@ -86,21 +96,44 @@ void settings_encode(const struct settings *s, uint16_t seq, uint8_t *rec)
     rec[0] = SETTINGS_MAGIC;
     rec[1] = SETTINGS_VERSION;
     fw_put_u16(rec + 2, seq);
-    copy_words(rec, (uint16_t *)(uintptr_t)(const void *)s, 1);
+    copy_words(rec, (uint16_t *)(uintptr_t)(const void *)s, 1, SETTINGS_WORDS);
     fw_put_u32(rec + 44, crc32_buf(rec, 44));
+}
+
+/* A v1 record's limits into the rig's hard limits (this firmware's;
+ * v1 firmware had none): phi_min raised to the floor, the travel's inner
+ * ends moved inside; the calibration itself is kept. */
+static void migrate_v1(struct settings *t)
+{
+    if (t->phi_min < (uint16_t)FW_RIG_PHI_MIN)
+        t->phi_min = FW_RIG_PHI_MIN;
+    if (t->cal[0].lo < FW_RIG_LEFT_MIN)
+        t->cal[0].lo = FW_RIG_LEFT_MIN;
+    if (t->cal[1].hi > FW_RIG_RIGHT_MAX)
+        t->cal[1].hi = FW_RIG_RIGHT_MAX;
+    if (t->cal[0].hi > KIN_PI) /* v1 allowed the kinematics' tolerance past the horizontal */
+        t->cal[0].hi = KIN_PI;
+    if (t->cal[1].lo < 0)
+        t->cal[1].lo = 0;
 }
 
 uint8_t settings_decode(const uint8_t *rec, struct settings *s, uint16_t *seq)
 {
     struct settings t;
-    if (rec[0] != SETTINGS_MAGIC || rec[1] != SETTINGS_VERSION)
-        return E_BAD_ARGUMENT;
+    uint8_t v = rec[1];
+    if (rec[0] != SETTINGS_MAGIC)
+        return SET_NONE;
     if (crc32_buf(rec, 44) != fw_get_u32(rec + 44))
-        return E_BAD_ARGUMENT;
-    copy_words((uint8_t *)(uintptr_t)rec, (uint16_t *)(void *)&t, 0);
+        return SET_BAD_CRC;
+    if (v != 1u && v != SETTINGS_VERSION)
+        return SET_BAD_VERSION;
+    settings_defaults(&t); /* the fields a v1 record does not have */
+    copy_words((uint8_t *)(uintptr_t)rec, (uint16_t *)(void *)&t, 0, v == 1u ? SETTINGS_V1_WORDS : SETTINGS_WORDS);
+    if (v == 1u)
+        migrate_v1(&t);
     if (settings_check(&t) != E_OK)
-        return E_BAD_ARGUMENT;
+        return SET_BAD_VALUES;
     *s = t;
     *seq = fw_get_u16(rec + 2);
-    return E_OK;
+    return v == 1u ? SET_MIGRATED : SET_OK;
 }

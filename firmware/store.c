@@ -120,20 +120,26 @@ uint8_t store_load_settings(struct store *st, struct settings *s)
     uint8_t rec[SETTINGS_RECORD_SIZE];
     struct settings t;
     uint16_t seq;
-    uint8_t c;
+    uint8_t c, r, got = SET_NONE, lost = SET_NONE;
     settings_defaults(s);
     st->set_copy = ST_NONE;
     st->set_seq = 0;
     /* copy 1 wins over copy 0 only when it is newer */
     for (c = 0; c < 2u; c++) {
         store_read(set_addr(c), rec, SETTINGS_RECORD_SIZE);
-        if (settings_decode(rec, &t, &seq) == E_OK && (st->set_copy == ST_NONE || newer(seq, st->set_seq))) {
-            *s = t;
-            st->set_copy = c;
-            st->set_seq = seq;
+        r = settings_decode(rec, &t, &seq);
+        if (r <= SET_MIGRATED) {
+            if (st->set_copy == ST_NONE || newer(seq, st->set_seq)) {
+                *s = t;
+                st->set_copy = c;
+                st->set_seq = seq;
+                got = r;
+            }
+        } else if (r > lost) {
+            lost = r;
         }
     }
-    return st->set_copy != ST_NONE;
+    return st->set_copy != ST_NONE ? got : lost;
 }
 
 uint8_t store_save_settings(struct store *st, const struct settings *s)

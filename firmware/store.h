@@ -57,7 +57,9 @@ uint8_t store_upload_slot(const struct store *st);
 uint8_t store_commit(struct store *st, uint8_t slot, uint16_t len, uint32_t id);
 
 /* Load the newest valid settings copy; defaults when none is valid.
- * Returns 1 when a stored record was loaded. */
+ * Returns what was found (settings.h): SET_OK or SET_MIGRATED for the copy
+ * loaded; with none loaded, SET_NONE when both copies are erased, else
+ * why a record was not used (SET_BAD_CRC, SET_BAD_VERSION, SET_BAD_VALUES). */
 uint8_t store_load_settings(struct store *st, struct settings *s);
 /* Save into the other copy with the next sequence number. */
 uint8_t store_save_settings(struct store *st, const struct settings *s);

@@ -13,6 +13,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/ioctl.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -43,14 +44,29 @@ static struct {
     int fast;
     long long exit_after_ms;
     int watchdog_s;
+    int late_ticks;           /* report ticks that ran late (fw_tick_late) */
+    int in_backlog;           /* ... once per backlog */
+    int packet;               /* the pty master in packet mode (TIOCPKT) */
+    uint8_t reset_cause;      /* FW_RESET_* for hal_reset_cause */
+    uint8_t moving;           /* the marker: something moved at the last look (kept over an in-process reset) */
+    const char *line_in;      /* the start input: a file whose first byte is '1' (high) or else low */
+    FILE *line_log;           /* the outputs: t_ms,ready,fault at every change */
 } H;
 
-static volatile sig_atomic_t g_quit;
+static volatile sig_atomic_t g_quit, g_reset;
 
 static void on_signal(int sig)
 {
     (void)sig;
     g_quit = 1;
+}
+
+/* SIGUSR1: the reset pin (a button, or DTR when a terminal opens an Uno's
+ * port): the core starts again in this process, the storage kept. */
+static void on_reset(int sig)
+{
+    (void)sig;
+    g_reset = 1;
 }
 
 static void on_watchdog(int sig)
@@ -122,6 +138,35 @@ void hal_watchdog_kick(void)
         alarm((unsigned)H.watchdog_s);
 }
 
+uint8_t hal_reset_cause(void)
+{
+    return (uint8_t)(H.reset_cause | (H.reset_cause != FW_RESET_POWER_ON && H.moving ? FW_RESET_MOVING : 0u));
+}
+
+uint8_t hal_line_start(void)
+{
+    char c = 0;
+    int fd;
+    if (!H.line_in)
+        return 0;
+    fd = open(H.line_in, O_RDONLY);
+    if (fd >= 0) {
+        if (read(fd, &c, 1) != 1)
+            c = 0;
+        close(fd);
+    }
+    return c == '1';
+}
+
+void hal_line_outputs(uint8_t ready, uint8_t fault)
+{
+    if (!H.line_log)
+        return;
+    fprintf(H.line_log, "%llu.%03llu,%u,%u\n", (unsigned long long)(H.sim_us / 1000u),
+            (unsigned long long)(H.sim_us % 1000u), ready, fault);
+    fflush(H.line_log);
+}
+
 /* ---- set-up ------------------------------------------------------------- */
 
 static void usage(FILE *f)
@@ -129,6 +174,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: palmorient-host [--pty | --stdio] [--link PATH] [--storage FILE] [--log FILE.csv]\n"
             "                       [--fast] [--exit-after-ms N] [--power-cut-after N [--power-cut-garbage]]\n"
+            "                       [--late-ticks] [--line-in FILE] [--line-log FILE.csv]\n"
             "  --pty             serial on a new pseudo-terminal; prints 'pty: /dev/pts/N' (default)\n"
             "  --stdio           serial on stdin/stdout (messages go to stderr)\n"
             "  --link PATH       also make PATH a symlink to the pseudo-terminal\n"
@@ -137,7 +183,12 @@ static void usage(FILE *f)
             "  --fast            while something moves, run ticks back to back (faster than real time)\n"
             "  --exit-after-ms N exit after N ms of tick time\n"
             "  --power-cut-after N  die (exit 75) at storage byte write number N (0-based), as a power loss\n"
-            "  --power-cut-garbage  ... leaving 0xFF in the byte being written\n");
+            "  --power-cut-garbage  ... leaving 0xFF in the byte being written\n"
+            "  --late-ticks      report ticks that ran late to the core (its late-tick alarm); off by default,\n"
+            "                    as a desktop OS may hold a process up at any time\n"
+            "  --line-in FILE    the start input: high while FILE's first byte is '1'\n"
+            "  --line-log FILE.csv  the ready and fault outputs: t_ms,ready,fault at every change\n"
+            "  SIGUSR1           an external reset (the reset pin, DTR): the core starts again, storage kept\n");
 }
 
 static void open_storage(const char *path)
@@ -182,6 +233,13 @@ static int open_pty(const char *link_path)
     cfsetispeed(&t, B115200);
     cfsetospeed(&t, B115200);
     tcsetattr(s, TCSANOW, &t);
+    /* packet mode: a read of the master says when a terminal flushed its
+     * input, as pyserial does when it opens the port (the banner written
+     * before that is gone: read_serial sends it again) */
+    {
+        int on = 1;
+        H.packet = ioctl(m, TIOCPKT, &on) == 0;
+    }
     if (link_path) {
         unlink(link_path);
         if (symlink(name, link_path)) {
@@ -214,19 +272,27 @@ static void log_row(void)
  * would); returns -1 at end of input (stdio mode). */
 static int read_serial(void)
 {
-    uint8_t buf[FW_RX_SIZE];
+    uint8_t buf[FW_RX_SIZE + 1];
     uint8_t room = fw_rx_room(&g_fw);
-    ssize_t n, i;
+    ssize_t n, i, first = 0;
     if (room == 0)
         return 0;
-    n = read(H.ser_in, buf, room);
+    n = read(H.ser_in, buf, (size_t)room + (H.packet ? 1u : 0u));
     if (n == 0)
         return -1;
     if (n < 0)
         return (errno == EAGAIN || errno == EINTR || errno == EIO) ? 0 : -1;
-    for (i = 0; i < n; i++)
+    if (H.packet) {
+        if (buf[0] != TIOCPKT_DATA) {
+            if (buf[0] & TIOCPKT_FLUSHREAD)
+                fw_banner(&g_fw); /* a terminal opened the port (or flushed): what it missed */
+            return 0;
+        }
+        first = 1;
+    }
+    for (i = first; i < n; i++)
         fw_rx_byte(&g_fw, buf[i]);
-    return (int)n;
+    return (int)(n - first);
 }
 
 int main(int argc, char **argv)
@@ -268,6 +334,19 @@ int main(int argc, char **argv)
         } else if (v && !strcmp(a, "--power-cut-after")) {
             H.power_cut_after = atol(v);
             i++;
+        } else if (!strcmp(a, "--late-ticks")) {
+            H.late_ticks = 1;
+        } else if (v && !strcmp(a, "--line-in")) {
+            H.line_in = v;
+            i++;
+        } else if (v && !strcmp(a, "--line-log")) {
+            H.line_log = fopen(v, "w");
+            if (!H.line_log) {
+                fprintf(stderr, "palmorient-host: %s: %s\n", v, strerror(errno));
+                return 2;
+            }
+            fprintf(H.line_log, "t_ms,ready,fault\n");
+            i++;
         } else {
             fprintf(stderr, "palmorient-host: unknown or incomplete option %s\n", a);
             usage(stderr);
@@ -277,6 +356,7 @@ int main(int argc, char **argv)
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     signal(SIGALRM, on_watchdog);
+    signal(SIGUSR1, on_reset);
     signal(SIGPIPE, SIG_IGN);
     open_storage(storage);
     if (log_path) {
@@ -296,12 +376,21 @@ int main(int argc, char **argv)
     fcntl(H.ser_in, F_SETFL, fcntl(H.ser_in, F_GETFL) | O_NONBLOCK);
 
     hal_watchdog_kick();
+    H.reset_cause = FW_RESET_POWER_ON;
     fw_init(&g_fw);
     next_tick = now_us();
     while (!g_quit) {
         uint64_t period = 1000000u / (H.tick_hz ? H.tick_hz : 50u);
         uint64_t t = now_us();
         int busy = fw_busy(&g_fw);
+        if (g_reset) {
+            /* the reset pin: the outputs drop (no pulses) and the core starts again */
+            g_reset = 0;
+            H.reset_cause = FW_RESET_EXTERNAL;
+            H.pwm[0] = H.pwm[1] = 0;
+            fw_init(&g_fw);
+            busy = 0;
+        }
         if (H.fast && busy) {
             next_tick = t; /* no waiting while something moves */
         } else if (t < next_tick) {
@@ -319,15 +408,23 @@ int main(int argc, char **argv)
             eof = 1; /* stdio: input ended; keep running until the motion ends */
         }
         fw_poll(&g_fw);
+        H.moving = fw_busy(&g_fw) != 0;
         t = now_us();
         if (t >= next_tick || (H.fast && fw_busy(&g_fw))) {
+            if (H.late_ticks && !H.fast) {
+                uint64_t due = t >= next_tick ? (t - next_tick) / period + 1u : 1u;
+                if (due > 1u && !H.in_backlog)
+                    fw_tick_late(&g_fw, (uint8_t)(due > 255u ? 255u : due));
+                H.in_backlog = due > 1u;
+            }
             H.sim_us += period;
             fw_tick(&g_fw);
             log_row();
             rows_unflushed++;
             fw_poll(&g_fw);
+            H.moving = fw_busy(&g_fw) != 0;
             next_tick += period;
-            if (next_tick + 10 * period < t)
+            if (next_tick + 10 * period < t && !H.late_ticks)
                 next_tick = t; /* fell far behind (suspended): do not race to catch up */
             if (H.log && rows_unflushed >= 1000) {
                 fflush(H.log);
@@ -341,6 +438,8 @@ int main(int argc, char **argv)
     }
     if (H.log)
         fclose(H.log);
+    if (H.line_log)
+        fclose(H.line_log);
     return 0;
 }
 #endif

@@ -14,7 +14,14 @@
  *            main loop runs fw_tick. At 50 Hz the tick falls ~250 us after
  *            each frame start, so each frame carries the previous tick.
  *   storage  the 1 KB EEPROM (the core's layout, store.h: 1016 bytes used).
- *   watchdog 1 s (WDTO_1S); disabled first thing in main after a reset.
+ *   watchdog 1 s (WDTO_1S), kicked by the core only (fw_poll, EEPROM
+ *            writes). MCUSR (the reset cause) is read and cleared, and the
+ *            watchdog a reset left running switched off, first thing in
+ *            main (the C start-up code before it takes ~0.1 ms, well
+ *            inside the 15 ms a watchdog reset leaves).
+ *   line I/O start input D2 (PD2, internal pull-up: a button to GND, or a
+ *            sensor's open-collector output), ready output D4 (PD4),
+ *            fault output D5 (PD5), both active high.
  *
  * See docs/boards/uno.md. Build: tools/simavr/CMakeLists.txt (Debian
  * avr-gcc) or `pio run -e uno`. With -DUNO_PROBE the firmware also drives
@@ -45,8 +52,41 @@ static volatile uint16_t pwm_next[2];      /* OCR values for the next frame */
 static volatile uint8_t tx_buf[UNO_TX_SIZE];
 static volatile uint8_t tx_head, tx_tail;
 static volatile uint8_t ticks_due;
+static uint8_t service_ticks(void);
 static volatile uint16_t tick_acc_us;
 static volatile uint16_t tick_period_us; /* set by hal_tick_set_rate (fw_init), before the timers start */
+static uint8_t in_ticks;                 /* service_ticks is running (it may be entered from hal_serial_write) */
+
+/* MCUSR as the reset left it (read first thing in main). The moving
+ * marker (hal.h, hal_reset_cause) is kept over a reset (.noinit: neither
+ * zeroed nor loaded by the start-up code): MARKER_MOVING while fw_busy(),
+ * else 0. A power-on leaves RAM random, so the marker is only read after
+ * other resets, and is two bytes wide. (A .init3 function would read
+ * MCUSR earlier still, but must be naked, which -fstack-usage refuses.) */
+#define MARKER_MOVING 0xA55Au
+static uint8_t reset_flags;
+static volatile uint16_t moving_marker __attribute__((section(".noinit")));
+
+uint8_t hal_reset_cause(void)
+{
+    uint8_t f = reset_flags, c;
+    /* PORF first (BORF comes with it at power-on), EXTRF before WDRF: an
+     * Optiboot 8 bootloader leaves EXTRF after its own watchdog exit;
+     * older Optiboot clears MCUSR (then: unknown) */
+    if (f & _BV(PORF))
+        return FW_RESET_POWER_ON;
+    if (f & _BV(BORF))
+        c = FW_RESET_BROWN_OUT;
+    else if (f & _BV(EXTRF))
+        c = FW_RESET_EXTERNAL;
+    else if (f & _BV(WDRF))
+        c = FW_RESET_WATCHDOG;
+    else
+        c = FW_RESET_UNKNOWN;
+    if (moving_marker == MARKER_MOVING)
+        c |= FW_RESET_MOVING;
+    return c;
+}
 
 /* ---- servo PWM ------------------------------------------------------------ */
 
@@ -133,8 +173,11 @@ void hal_serial_write(const uint8_t *data, uint8_t len)
         uint8_t next = (uint8_t)((h + 1u) & (UNO_TX_SIZE - 1u));
         while (next == tx_tail) {
             /* full: wait for the UDRE interrupt (interrupts are on in the
-             * main loop, where all output is produced) */
-            wdt_reset();
+             * main loop, where all output is produced), running the ticks
+             * that come due meanwhile, so that a long reply (`help`, `set`)
+             * never holds a servo frame. No watchdog kick here: a
+             * transmitter that never drains resets the board. */
+            service_ticks();
         }
         tx_buf[h] = *data++;
         tx_head = next;
@@ -217,12 +260,68 @@ static void timers_start(void)
 
 void hal_watchdog_kick(void) { wdt_reset(); }
 
+/* ---- line I/O -------------------------------------------------------------- */
+
+static void line_init(void)
+{
+    DDRD &= (uint8_t)~_BV(DDD2);
+    PORTD |= _BV(PD2);                /* pull-up: idle high, a button to GND pulls it low */
+    PORTD &= (uint8_t)~(_BV(PD4) | _BV(PD5));
+    DDRD |= _BV(DDD4) | _BV(DDD5);
+}
+
+uint8_t hal_line_start(void) { return (PIND & _BV(PIND2)) ? 1u : 0u; }
+
+void hal_line_outputs(uint8_t ready, uint8_t fault)
+{
+    uint8_t v = PORTD & (uint8_t)~(_BV(PD4) | _BV(PD5));
+    if (ready)
+        v |= _BV(PD4);
+    if (fault)
+        v |= _BV(PD5);
+    PORTD = v;
+}
+
+/* ---- the ticks ------------------------------------------------------------- */
+
+/* Run the ticks that are due (from the main loop, and from hal_serial_write
+ * while it waits: not nested). More than one due at once: the core hears
+ * of it first (fw_tick_late). 1 when a tick ran. */
+static uint8_t service_ticks(void)
+{
+    uint8_t due;
+    if (in_ticks)
+        return 0;
+    cli();
+    due = ticks_due;
+    ticks_due = 0;
+    sei();
+    if (!due)
+        return 0;
+    in_ticks = 1;
+    if (due > 1u)
+        fw_tick_late(&g_fw, due);
+    while (due--) {
+#ifdef UNO_PROBE
+        PORTB |= _BV(PB0);
+#endif
+        fw_tick(&g_fw);
+#ifdef UNO_PROBE
+        PORTB &= (uint8_t)~_BV(PB0);
+#endif
+    }
+    moving_marker = fw_busy(&g_fw) ? MARKER_MOVING : 0u;
+    in_ticks = 0;
+    return 1;
+}
+
 /* ---- main ----------------------------------------------------------------- */
 
 int main(void)
 {
-    /* a reset by the watchdog leaves it running: off first (the C start-up
-     * code before main takes well under its shortest timeout, 15 ms) */
+    /* a watchdog reset leaves the watchdog running at its shortest timeout
+     * (15 ms), and WDE cannot be cleared while WDRF is set: MCUSR first */
+    reset_flags = MCUSR;
     MCUSR = 0;
     wdt_disable();
 #ifdef UNO_PROBE
@@ -231,27 +330,16 @@ int main(void)
     wdt_enable(WDTO_1S);
     pwm_init();
     uart_init();
-    fw_init(&g_fw);                  /* sets the tick rate and the home pose */
+    line_init();
+    fw_init(&g_fw);                  /* sets the tick rate; the outputs off until home or run */
+    moving_marker = 0;
     timers_start();
     sei();
     for (;;) {
-        uint8_t due;
         fw_poll(&g_fw);
-        cli();
-        due = ticks_due;
-        if (due)
-            ticks_due = (uint8_t)(due - 1u);
-        sei();
-        if (due) {
-#ifdef UNO_PROBE
-            PORTB |= _BV(PB0);
-#endif
-            fw_tick(&g_fw);
-#ifdef UNO_PROBE
-            PORTB &= (uint8_t)~_BV(PB0);
-#endif
-            continue;
-        }
+        moving_marker = fw_busy(&g_fw) ? MARKER_MOVING : 0u;
+        if (service_ticks())
+            continue; /* fw_poll next: the replies and the next move's set-up right after the tick */
         /* nothing to do: sleep until the next interrupt (the RX interrupt
          * or the 500 us timer wakes the core) */
         SMCR = 0; /* idle mode (set_sleep_mode trips -Wconversion in avr-libc 2.0) */

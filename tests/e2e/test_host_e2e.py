@@ -70,9 +70,15 @@ def vector_rows(csv_path: Path):
 
 
 def calibrate(con: Console, cal=TEST_CAL):
+    """The thesis' two-point method: the outputs on (`home`: they are off
+    after a reset), each palm driven to an angle by a raw pulse (which
+    ramps at the jog speed), that pulse recorded as the angle."""
+    assert con.cmd("home")[-1] == "ok"
+    wait_idle(con)
     for palm in ("left", "right"):
         for angle, us in cal[palm]:
             assert con.cmd(f"pulse {palm} {us:g}")[-1] == "ok"
+            wait_idle(con)
             assert con.cmd(f"cal {palm} {angle:g}")[-1] == "ok"
     assert con.cmd("cal save")[-1] == "ok"
     assert con.cmd("home")[-1] == "ok"
@@ -142,6 +148,11 @@ def do_flash(con: Console, data: bytes, **kw) -> int:
 def test_console_session(console):
     c = console
     assert any("jog" in ln for ln in c.cmd("help"))
+    # after a reset the outputs are off (no pulses) until home or run
+    assert c.cmd("status")[0] == "<Off|phi:?|beta:?|left:?,0.0|right:?,0.0|plan:none|step:0/0|run:0/0|speed:100>"
+    assert c.cmd("jog left 120")[0].startswith("error:10 ")
+    assert c.cmd("home") == ["ok"]
+    c.wait_message("[home done]", timeout=10)
     st = c.cmd("status")
     assert st[0] == "<Idle|phi:90.00|beta:0.00|left:135.00,1850.0|right:45.00,1425.0|plan:none|step:0/0|run:0/0|speed:100>"
     assert c.cmd("jog left 120") == ["ok"]
@@ -162,6 +173,8 @@ def test_console_session(console):
 def test_realtime_hold_resume_and_ctrl_x(realtime_device):
     c = Console(realtime_device.port)
     c.sync()
+    assert c.cmd("home")[-1] == "ok"
+    wait_idle(c)
     assert c.cmd("set jog_omega 0.2")[-1] == "ok"
     assert c.cmd("jog left 175") == ["ok"]
     c.send("!")
@@ -242,8 +255,11 @@ def test_plan_and_calibration_survive_a_power_cycle(device, console):
         cal = c.cmd("cal show")
         assert cal[0] == "cal left: 90.00 deg = 1460.0 us, 180.00 deg = 2262.5 us, travel 30.00..180.00 deg (925.0..2262.5 us)"
         assert cal[1].startswith("cal right: 0.00 deg = 1015.0 us, 90.00 deg = 1830.0 us")
-        # it powers up at the plan's loading pose
-        assert c.cmd("status")[0].startswith(f"<Idle|phi:90.00|beta:0.00|")
+        # it powers up with the outputs off; home goes to the plan's loading pose
+        assert c.cmd("status")[0].startswith("<Off|")
+        assert c.cmd("home")[-1] == "ok"
+        c.wait_message("[home done]", timeout=10)
+        assert c.cmd("status")[0].startswith("<Idle|phi:90.00|beta:0.00|")
     finally:
         c.close()
 
@@ -480,6 +496,8 @@ def test_error_codes_match_the_firmware_header():
     text = (ROOT / "firmware" / "errors.h").read_text()
     codes = {int(c): t for c, t in re.findall(r'X\(E_\w+, (\d+), "([^"]*)"\)', text)}
     assert codes == framing.FIRMWARE_ERRORS
+    alarms = {int(c): t for c, t in re.findall(r'X\(A_\w+, (\d+), "([^"]*)"\)', text)}
+    assert alarms == framing.FIRMWARE_ALARMS
 
 
 def test_framing_matches_the_firmware():

@@ -84,22 +84,34 @@ def run_and_measure(con: Console, dev: UnoDevice, ref, cal, rate=50, timeout=120
 
 def test_console_answers(uno_console):
     c = uno_console
-    # the Uno's help is one line of command words, its errors codes only,
-    # and it has no `limits` (FW_HELP_TEXT, FW_ERROR_TEXTS, FW_CONSOLE_EXTRAS
-    # off: docs/boards/uno.md)
-    assert c.cmd("help") == ["commands: help status jog pulse cal save plan upload run hold resume stop home speed "
-                             "set; real-time: ? ! ~ ^X", "ok"]
-    assert c.cmd("limits") == ["error:1"]  # unknown command: `set` lists the same
+    # with the 28 KB budget the Uno has the whole console: the usage text,
+    # the error texts, `limits` and the whole `plan info` (docs/boards/uno.md)
+    help_lines = c.cmd("help")
+    assert help_lines[0] == "commands (one per line; replies ok or error:<code> <text>):"
+    assert help_lines[-2] == "real-time: ? status, ! hold, ~ resume, Ctrl-X stop" and help_lines[-1] == "ok"
+    assert c.cmd("limits")[0].startswith("limits: phi >= 28.65 deg, left 30.00..180.00 deg, right 0.00..150.00 deg")
     assert c.cmd("plan info") == ["plan: none", "ok"]
+    assert c.cmd("version")[0].startswith("version 0.2.0 board:uno plan:1 steps:52 bytes:448 ")
+    # after a reset the outputs are off until home or run
+    assert c.cmd("status")[0].startswith("<Off|phi:?|beta:?|left:?,0.0|right:?,0.0|")
+    assert c.cmd("home") == ["ok"]
+    c.wait_message("[home done]", timeout=10)
     assert c.cmd("status")[0].startswith("<Idle|phi:90.00|beta:0.00|left:135.00,1850.0|right:45.00,1425.0|")
-    assert c.cmd("bogus") == ["error:1"]
-    assert c.cmd("x" * 100) == ["error:3"]
+    assert c.cmd("bogus") == ["error:1 unknown command"]
+    assert c.cmd("x" * 100) == ["error:3 line too long"]
+    assert c.cmd("set phi_min 10") == ["error:12 beyond the rig's hard limits"]
     c.send("?")
     assert c.read_line().startswith("<Idle|")
 
 
-def test_idle_pulses_are_the_home_pose(uno, uno_console):
-    """At rest the outputs carry the home pose: 1850 us / 1425 us every 20 ms."""
+def test_no_pulses_until_home_then_the_home_pose(uno, uno_console):
+    """After a reset pins 9/10 carry no pulses (hobby servos go limp), until
+    `home`; then the outputs carry the home pose: 1850 us / 1425 us every 20 ms."""
+    time.sleep(0.3)
+    log = uno.read_log()
+    assert log.pulses[PIN_LEFT] == [] and log.pulses[PIN_RIGHT] == []
+    assert uno_console.cmd("home") == ["ok"]
+    uno_console.wait_message("[home done]", timeout=10)
     time.sleep(0.3)
     log = uno.read_log()
     left, right = log.pulses[PIN_LEFT][2:], log.pulses[PIN_RIGHT][2:]
@@ -116,9 +128,10 @@ def test_calibrate_upload_run_matches_plancc_trajectory(uno, uno_console):
     calibrate(uno_console)
     pid = flash.flash(data, "uno-sim", ser=uno_console.ser)
     assert pid == planfile.plan_id(data)
-    # the Uno's `plan info` is its first line only (FW_CONSOLE_EXTRAS off)
-    assert re.fullmatch(f"plan: id {pid:08X} slot [01] gen [0-9]+ bytes {len(data)}",
-                        uno_console.cmd("plan info")[0])
+    # the whole `plan info` (FW_CONSOLE_EXTRAS, on the Uno too since the 28 KB budget)
+    info = uno_console.cmd("plan info")
+    assert re.match(f"plan: id {pid:08X} slot [01] gen [0-9]+ bytes {len(data)} steps 8 ", info[0])
+    assert info[1].endswith("fits yes")
     worst = run_and_measure(uno_console, uno, ref, TEST_CAL)
     print(f"worst pulse error {worst:.3f} us over {len(ref)} frames")
 
@@ -175,6 +188,9 @@ def test_plan_and_calibration_survive_a_reset(uno, uno_console):
         cal = c.cmd("cal show")
         assert cal[0].startswith("cal left: 90.00 deg = 1460.0 us, 180.00 deg = 2262.5 us")
         assert cal[1].startswith("cal right: 0.00 deg = 1015.0 us, 90.00 deg = 1830.0 us")
+        assert c.cmd("status")[0].startswith("<Off|")
+        assert c.cmd("home") == ["ok"]
+        c.wait_message("[home done]", timeout=10)
         assert c.cmd("status")[0].startswith("<Idle|phi:90.00|beta:0.00|")
     finally:
         c.close()
@@ -185,6 +201,8 @@ def test_realtime_hold_resume_and_ctrl_x_mid_motion(uno_built, tmp_path):
     c = Console(dev.port)
     try:
         c.sync()
+        assert c.cmd("home") == ["ok"]
+        c.wait_message("[home done]", timeout=10)
         assert c.cmd("set jog_omega 0.2")[-1] == "ok"
         assert c.cmd("jog left 175") == ["ok"]
         time.sleep(0.3)

@@ -9,6 +9,7 @@ void fake_reset(void)
     memset(&fake, 0, sizeof fake);
     memset(fake.storage, 0xFF, sizeof fake.storage);
     fake.cut_after = -1;
+    fake.reset_cause = FW_RESET_POWER_ON;
 }
 
 void fake_power_cycle(void)
@@ -18,6 +19,8 @@ void fake_power_cycle(void)
     fake.pwm[0] = fake.pwm[1] = 0;
     fake.cut_after = -1;
     fake.power_lost = 0;
+    fake.reset_cause = FW_RESET_POWER_ON;
+    fake.line_ready = fake.line_fault = 0;
 }
 
 void fake_cut_after(long writes, int mode)
@@ -85,3 +88,14 @@ void hal_storage_write(uint16_t addr, uint8_t value)
 void hal_tick_set_rate(uint16_t hz) { fake.tick_hz = hz; }
 
 void hal_watchdog_kick(void) { fake.kicks++; }
+
+uint8_t hal_reset_cause(void) { return fake.reset_cause; }
+
+uint8_t hal_line_start(void) { return fake.line_start; }
+
+void hal_line_outputs(uint8_t ready, uint8_t fault)
+{
+    fake.line_ready = ready;
+    fake.line_fault = fault;
+    fake.line_writes++;
+}

@@ -28,13 +28,18 @@ struct fake_hal {
     uint16_t pwm[2];
     uint16_t tick_hz;
     long kicks;
+    uint8_t reset_cause;    /* what hal_reset_cause returns (FW_RESET_*; fake_reset/fake_power_cycle: power-on) */
+    uint8_t line_start;     /* the start input's level */
+    uint8_t line_ready, line_fault; /* the outputs as last written */
+    long line_writes;
 };
 
 extern struct fake_hal fake;
 
 /* Storage erased (0xFF), no cut, output empty. */
 void fake_reset(void);
-/* Only the volatile side (output, pwm): a "power cycle" keeps storage. */
+/* Only the volatile side (output, pwm, the reset cause back to power-on):
+ * a "power cycle" keeps storage. */
 void fake_power_cycle(void);
 void fake_cut_after(long writes, int mode);
 /* Take the output captured so far (NUL-terminated) and clear it. */

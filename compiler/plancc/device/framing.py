@@ -2,7 +2,7 @@
 ``<len><seq><payload><crc16 hi><crc16 lo><0x7E>`` (len counts the whole
 frame, 5 ... 64; CRC-16/CCITT-FALSE over len, seq and payload), their
 decoder, the reply frames, the BEGIN and DATA payloads of a plan, and the
-firmware's error codes (firmware/errors.h)."""
+firmware's error and alarm codes (firmware/errors.h)."""
 
 from __future__ import annotations
 
@@ -35,6 +35,8 @@ FIRMWARE_ERRORS = {
     8: "calibration would be unusable",
     9: "storage write failed",
     10: "palm pose unknown: use home",
+    12: "beyond the rig's hard limits",
+    13: "alarm: type unlock first",
     20: "plan: length outside 36..448 or not 32+8n",
     21: "plan: bad magic",
     22: "plan: unknown version",
@@ -59,6 +61,18 @@ FIRMWARE_ERRORS = {
     54: "upload: END before all bytes arrived",
     55: "upload: plan id differs from BEGIN",
     57: "upload: unknown frame type",
+}
+
+
+# The firmware's alarms (firmware/errors.h, FW_ALARM_LIST): `[alarm:<code> ...]`
+# on the console; tests/e2e checks that the two lists agree.
+FIRMWARE_ALARMS = {
+    0: "none",
+    1: "reset while moving: the palms may be anywhere",
+    2: "watchdog reset: the firmware was stuck",
+    3: "brown-out reset: the supply sagged",
+    4: "settings lost: the nominal table is in use",
+    5: "ticks ran late: motion stopped",
 }
 
 

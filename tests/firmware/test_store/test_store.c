@@ -98,18 +98,19 @@ static void test_settings_record_uses_a_real_crc(void)
         rec[6] = x;
         TEST_ASSERT_TRUE(settings_decode(rec, &t, &seq) != E_OK);
     }
-    /* another version is not read as this one */
+    /* a version this firmware does not know is not read as this one */
     settings_encode(&s, 7, rec);
-    rec[1] = 2;
-    TEST_ASSERT_TRUE(settings_decode(rec, &t, &seq) != E_OK);
+    rec[1] = 3;
+    fw_put_u32(rec + 44, crc32_buf(rec, 44));
+    TEST_ASSERT_EQUAL(SET_BAD_VERSION, settings_decode(rec, &t, &seq));
 }
 
 /* The record byte by byte as settings.h documents it (a field-by-field
  * reading of the comment, not of settings.c), with every field distinct. */
 static void test_settings_record_layout(void)
 {
-    static const uint16_t w[18] = {0x0102, 0x0304, 0x0506, 0x0708, 0x090A, 0x0B0C, 0x1112, 0x1314, 0x1516,
-                                   0x1718, 0x191A, 0x1B1C, 0x2122, 0x2324, 0x2526, 0x2728, 0x292A, 0x2B2C};
+    static const uint16_t w[20] = {0x0102, 0x0304, 0x0506, 0x0708, 0x090A, 0x0B0C, 0x1112, 0x1314, 0x1516, 0x1718,
+                                   0x191A, 0x1B1C, 0x2122, 0x2324, 0x2526, 0x2728, 0x292A, 0x2B2C, 0x3132, 0x3334};
     uint8_t rec[SETTINGS_RECORD_SIZE], want[SETTINGS_RECORD_SIZE];
     struct settings s, t;
     uint16_t seq;
@@ -128,12 +129,14 @@ static void test_settings_record_layout(void)
     s.jog_omega = w[15];
     s.jog_accel = w[16];
     s.tick_hz = w[17];
+    s.start_edge = w[18];
+    s.debounce_ms = w[19];
     memset(want, 0, sizeof want);
     want[0] = SETTINGS_MAGIC;
     want[1] = SETTINGS_VERSION;
     want[2] = 0x34;
     want[3] = 0x12;
-    for (i = 0; i < 18; i++) {
+    for (i = 0; i < 20; i++) {
         want[4 + 2 * i] = (uint8_t)(w[i] & 0xFFu);
         want[5 + 2 * i] = (uint8_t)(w[i] >> 8);
     }
@@ -144,10 +147,96 @@ static void test_settings_record_layout(void)
     settings_defaults(&s);
     s.cal[1].p1 = 3651;
     s.jog_accel = 4001;
+    s.start_edge = SETTINGS_START_FALLING;
+    s.debounce_ms = 35;
     settings_encode(&s, 9, rec);
-    TEST_ASSERT_EQUAL(E_OK, settings_decode(rec, &t, &seq));
+    TEST_ASSERT_EQUAL(SET_OK, settings_decode(rec, &t, &seq));
     TEST_ASSERT_EQUAL_INT(0, memcmp(&s, &t, sizeof s));
     TEST_ASSERT_EQUAL(9, seq);
+}
+
+/* A v1 record, byte by byte as the v1 firmware wrote it (settings.h: the
+ * same layout up to byte 39, bytes 40..43 zero), with a calibration of its
+ * own and limits the v1 firmware allowed but the rig does not. */
+static void v1_record(uint8_t *rec, uint16_t seq)
+{
+    static const uint16_t w[18] = {/* left: a0, p0, a1, p1, lo, hi */ 15708, 2925, 31416, 4480, 1745, 31418,
+                                   /* right */ 0, 2060, 15708, 3636, (uint16_t)-2, 26180,
+                                   /* phi_min 0.01 rad, omega, accel, jog, jog accel, tick */ 100, 2500, 40000,
+                                   900, 3000, 100};
+    int i;
+    memset(rec, 0, SETTINGS_RECORD_SIZE);
+    rec[0] = SETTINGS_MAGIC;
+    rec[1] = 1;
+    fw_put_u16(rec + 2, seq);
+    for (i = 0; i < 18; i++)
+        fw_put_u16(rec + 4 + 2 * i, w[i]);
+    fw_put_u32(rec + 44, crc32_buf(rec, 44));
+}
+
+static void test_a_v1_record_keeps_its_calibration(void)
+{
+    uint8_t rec[SETTINGS_RECORD_SIZE];
+    struct settings t;
+    uint16_t seq;
+    v1_record(rec, 5);
+    TEST_ASSERT_EQUAL(SET_MIGRATED, settings_decode(rec, &t, &seq));
+    TEST_ASSERT_EQUAL(5, seq);
+    TEST_ASSERT_EQUAL(2925, t.cal[0].p0);
+    TEST_ASSERT_EQUAL(4480, t.cal[0].p1);
+    TEST_ASSERT_EQUAL(2060, t.cal[1].p0);
+    TEST_ASSERT_EQUAL(3636, t.cal[1].p1);
+    TEST_ASSERT_EQUAL(2500, t.omega_max);
+    TEST_ASSERT_EQUAL(100, t.tick_hz);
+    /* into the rig's hard limits: phi_min to the floor, the travel inside */
+    TEST_ASSERT_EQUAL(FW_RIG_PHI_MIN, t.phi_min);
+    TEST_ASSERT_EQUAL(FW_RIG_LEFT_MIN, t.cal[0].lo);
+    TEST_ASSERT_EQUAL(31416, t.cal[0].hi);
+    TEST_ASSERT_EQUAL(0, t.cal[1].lo);
+    /* the v2 fields at their defaults */
+    TEST_ASSERT_EQUAL(SETTINGS_START_OFF, t.start_edge);
+    TEST_ASSERT_EQUAL(20, t.debounce_ms);
+    /* in storage: loaded, reported, and a save stores it as v2 in the other copy */
+    memcpy(fake.storage + ST_SET_BASE, rec, sizeof rec);
+    boot();
+    TEST_ASSERT_EQUAL(2925, fw.set.cal[0].p0);
+    TEST_ASSERT_EQUAL(A_NONE, fw.alarm);
+    TEST_ASSERT_NOT_NULL(strstr(fake.out, "[settings: v1 record migrated ('save' stores it as v2)]"));
+    TEST_ASSERT_EQUAL(E_OK, store_save_settings(&fw.st, &fw.set));
+    TEST_ASSERT_EQUAL(1, fw.st.set_copy);
+    TEST_ASSERT_EQUAL(SETTINGS_VERSION, fake.storage[ST_SET_BASE + SETTINGS_RECORD_SIZE + 1]);
+    boot();
+    TEST_ASSERT_EQUAL(2925, fw.set.cal[0].p0);
+    TEST_ASSERT_EQUAL(6, fw.st.set_seq);
+    TEST_ASSERT_NULL(strstr(fake.out, "[settings"));
+}
+
+/* What store_load_settings says about the two copies. */
+static void test_why_settings_were_not_loaded(void)
+{
+    uint8_t rec[SETTINGS_RECORD_SIZE];
+    struct settings s;
+    boot();
+    TEST_ASSERT_EQUAL(SET_NONE, store_load_settings(&fw.st, &s));
+    settings_defaults(&s);
+    settings_encode(&s, 1, rec);
+    rec[10] ^= 0x40u;
+    memcpy(fake.storage + ST_SET_BASE, rec, sizeof rec);
+    TEST_ASSERT_EQUAL(SET_BAD_CRC, store_load_settings(&fw.st, &s));
+    rec[10] ^= 0x40u;
+    rec[1] = 9;
+    fw_put_u32(rec + 44, crc32_buf(rec, 44));
+    memcpy(fake.storage + ST_SET_BASE + SETTINGS_RECORD_SIZE, rec, sizeof rec);
+    TEST_ASSERT_EQUAL(SET_BAD_VERSION, store_load_settings(&fw.st, &s));
+    settings_defaults(&s);
+    s.phi_min = 100; /* below the rig's floor: a v2 record never holds it */
+    settings_encode(&s, 2, rec);
+    memcpy(fake.storage + ST_SET_BASE, rec, sizeof rec);
+    TEST_ASSERT_EQUAL(SET_BAD_VALUES, store_load_settings(&fw.st, &s));
+    settings_defaults(&s);
+    settings_encode(&s, 3, rec);
+    memcpy(fake.storage + ST_SET_BASE, rec, sizeof rec);
+    TEST_ASSERT_EQUAL(SET_OK, store_load_settings(&fw.st, &s)); /* one good copy is enough */
 }
 
 static void test_unchanged_bytes_are_not_rewritten(void)
@@ -316,5 +405,7 @@ int main(void)
     RUN_TEST(test_corrupt_active_slot_falls_back_to_the_other);
     RUN_TEST(test_layout_fits_the_atmega328p_eeprom);
     RUN_TEST(test_settings_record_layout);
+    RUN_TEST(test_a_v1_record_keeps_its_calibration);
+    RUN_TEST(test_why_settings_were_not_loaded);
     return UNITY_END();
 }

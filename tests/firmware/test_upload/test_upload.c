@@ -363,6 +363,12 @@ static void test_upload_mode_times_out(void)
 
 static void test_upload_refused_while_moving(void)
 {
+    int i;
+    feed("home\n"); /* the outputs come on (they are off after a reset) */
+    for (i = 0; i < 1000 && fw_busy(&fw); i++) {
+        fw_tick(&fw);
+        fw_poll(&fw);
+    }
     feed("jog left 170\n");
     fake_clear_output();
     feed("upload\n");

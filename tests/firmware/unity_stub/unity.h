@@ -48,6 +48,8 @@ static inline const char *UnityMsgOr(const char *msg, const char *dflt) { return
 #define TEST_ASSERT_FALSE_MESSAGE(c, msg) TEST_ASSERT_MESSAGE(!(c), (msg))
 #define TEST_ASSERT_NULL(p) TEST_ASSERT_MESSAGE((p) == NULL, "Expected NULL")
 #define TEST_ASSERT_NOT_NULL(p) TEST_ASSERT_MESSAGE((p) != NULL, "Expected Non-NULL")
+#define TEST_ASSERT_NULL_MESSAGE(p, msg) TEST_ASSERT_MESSAGE((p) == NULL, (msg))
+#define TEST_ASSERT_NOT_NULL_MESSAGE(p, msg) TEST_ASSERT_MESSAGE((p) != NULL, (msg))
 
 #define TEST_ASSERT_EQUAL_INT_MESSAGE(e, a, msg) UnityAssertEqualNumber((int64_t)(e), (int64_t)(a), (msg), __LINE__, 0)
 #define TEST_ASSERT_EQUAL_HEX_MESSAGE(e, a, msg) UnityAssertEqualNumber((int64_t)(e), (int64_t)(a), (msg), __LINE__, 1)
