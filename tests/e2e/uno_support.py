@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,7 @@ UNO_ELF = Path(os.environ.get("PALM_UNO_ELF", BUILD / "palmorient-uno.elf"))
 UNO_SIM = Path(os.environ.get("PALM_UNO_SIM", BUILD / "uno_sim"))
 F_CPU = 16_000_000
 PIN_LEFT, PIN_RIGHT = 1, 2  # PB1 = OC1A = pin 9, PB2 = OC1B = pin 10
+PIN_START, PIN_READY, PIN_FAULT = 22, 24, 25  # PD2 = D2, PD4 = D4, PD5 = D5 (the line I/O)
 
 
 def build_uno() -> str | None:
@@ -52,9 +54,11 @@ class UnoDevice:
     """One run of uno_sim: .port is its pty; restart() is a power cycle
     (the EEPROM image is kept in folder/eeprom.bin between runs)."""
 
-    def __init__(self, folder: Path, speed: float = 6.0, elf: Path | None = None, sim: Path | None = None):
+    def __init__(self, folder: Path, speed: float = 6.0, elf: Path | None = None, sim: Path | None = None,
+                 extra=()):
         self.elf = elf or UNO_ELF
         self.sim = sim or UNO_SIM
+        self.extra = list(extra)
         self.folder = folder
         self.eeprom = folder / "eeprom.bin"
         self.speed = speed
@@ -68,7 +72,7 @@ class UnoDevice:
         self.runs += 1
         self.log = self.folder / f"sim-{self.runs}.log"
         args = [str(self.sim), str(self.elf), "--eeprom", str(self.eeprom), "--log", str(self.log),
-                "--speed", str(self.speed)]
+                "--speed", str(self.speed)] + self.extra
         self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self.proc.stdout.readline()
         while line and not line.startswith("pty: "):  # simavr's own "Loaded ..." lines
@@ -90,6 +94,14 @@ class UnoDevice:
         self.stop()
         self.start()
 
+    def external_reset(self):
+        """The reset pin, as the Uno's USB bridge pulls it (DTR) when a terminal opens the port."""
+        os.kill(self.proc.pid, signal.SIGUSR1)
+
+    def stop_kicking(self):
+        """The firmware's watchdog kicks (WDR) stop until the next reset: simavr's watchdog resets it."""
+        os.kill(self.proc.pid, signal.SIGUSR2)
+
     def read_log(self) -> "SimLog":
         return SimLog.parse(self.log)
 
@@ -101,31 +113,43 @@ class Pulse:
 
 
 class SimLog:
-    """The harness log: pulses per pin and the transmitted bytes with cycles."""
+    """The harness log: pulses per pin, the transmitted bytes, the EEPROM
+    writes, the resets and every edge, with cycles."""
 
     def __init__(self):
-        self.pulses: dict[int, list[Pulse]] = {0: [], 1: [], 2: [], 3: []}
+        self.pulses: dict[int, list[Pulse]] = {pin: [] for pin in (0, 1, 2, 3, PIN_START, PIN_READY, PIN_FAULT)}
+        self.edges: dict[int, list[tuple[int, int]]] = {pin: [] for pin in self.pulses}
         self.tx: list[tuple[int, int]] = []
+        self.eeprom_writes: list[int] = []
+        self.resets: list[tuple[int, str]] = []
 
     @classmethod
     def parse(cls, path: Path) -> "SimLog":
         log = cls()
-        high: dict[int, int | None] = {0: None, 1: None, 2: None, 3: None}
+        high: dict[int, int | None] = {pin: None for pin in log.pulses}
         with open(path) as f:
             for ln in f:
                 p = ln.split()
+                if len(p) == 3 and p[0] == "r" and p[1].isdigit():
+                    log.resets.append((int(p[1]), p[2]))
+                    for pin in high:  # the pins drop at a reset: a pulse open at it is cut, not counted
+                        high[pin] = None
+                    continue
                 if not all(x.isdigit() for x in p[1:]):
                     continue  # a line being written
                 if len(p) == 4 and p[0] == "e":
                     c, pin, lvl = int(p[1]), int(p[2]), int(p[3])
+                    log.edges.setdefault(pin, []).append((c, lvl))
                     if lvl:
-                        if high[pin] is None:
+                        if high.get(pin) is None:
                             high[pin] = c
-                    elif high[pin] is not None:
-                        log.pulses[pin].append(Pulse(high[pin], (c - high[pin]) * 1e6 / F_CPU))
+                    elif high.get(pin) is not None:
+                        log.pulses.setdefault(pin, []).append(Pulse(high[pin], (c - high[pin]) * 1e6 / F_CPU))
                         high[pin] = None
                 elif len(p) == 3 and p[0] == "u":
                     log.tx.append((int(p[1]), int(p[2])))
+                elif len(p) == 3 and p[0] == "w":
+                    log.eeprom_writes.append(int(p[1]))
         return log
 
     def text_cycle(self, needle: bytes, nth: int = 0) -> int:
