@@ -326,7 +326,9 @@ def test_flash_rejected_plan_keeps_the_old_one(device, console):
     with pytest.raises(DeviceError) as e:
         do_flash(console, too_fast)
     assert e.value.code == 42
-    assert "refused the plan: error:42 plan: omega above the firmware's top speed" in str(e.value)
+    # refused by plancc from the device's `version` limits, before sending it
+    # (the device's own refusal at END: tests/e2e/test_flash_capabilities.py)
+    assert "cannot run this plan, not sent: error:42 plan: omega above the firmware's top speed" in str(e.value)
     assert console.cmd("plan info")[0].startswith(f"plan: id {pid:08X}")
 
 

@@ -51,8 +51,9 @@ def add_flash_parser(subparsers):
         "flash", help="upload a plan to the firmware over a serial port",
         description="Upload a compiled plan to the palmorient firmware over a serial port "
                     "(docs/protocol.md), retransmitting corrupt or lost frames, and confirm "
-                    "the plan id on the device. Exit code 4 when the device is missing, "
-                    "silent or refuses the plan.")
+                    "the plan id on the device. The device's limits (its `version` line) are "
+                    "checked first: a plan it could not run is not sent. Exit code 4 when the "
+                    "device is missing, silent or refuses the plan.")
     p.add_argument("plan", metavar="PLAN.bin")
     p.add_argument("--port", required=True, metavar="PORT",
                    help="serial port, e.g. /dev/ttyACM0 (or the pty the host build prints)")

@@ -11,6 +11,12 @@ slot; END makes the device check the whole plan (CRC-32, format, its own
 limits) and only then commit it; QUIT returns to the console, where
 `plan info` confirms the plan id.
 
+Before any of that, `version` asks the device what it runs (firmware,
+board, plan format, limits: docs/console.md); a plan it could not run is
+refused here, before a byte of it is sent, with the code the device would
+give (check_fits). A firmware without `version` (0.1) is not checked
+here; it still refuses such a plan itself at END.
+
 Every failure raises DeviceError (exit code 4) naming the port, except a
 plan file that is not a plan, which raises the plan decoder's PlanError
 (exit code 2) before the port is opened.
@@ -19,7 +25,9 @@ plan file that is not a plan, which raises the plan decoder's PlanError
 from __future__ import annotations
 
 import re
+import struct
 import time
+from dataclasses import dataclass
 from typing import Callable
 
 from plancc.device.framing import (ACK, BAUD, FAIL, FRAME_SYNC, NAK, UPLOAD_TIMEOUT_S, FrameDecoder, Reply,
@@ -147,6 +155,20 @@ class Device:
                 continue
             out.append(reply)
 
+    def capabilities(self) -> "Capabilities | None":
+        """What `version` says; None for a firmware without it (error:1)."""
+        try:
+            lines = self.command("version")
+        except DeviceError as e:
+            if e.code == 1:
+                return None
+            raise
+        for line in lines:
+            caps = Capabilities.parse(line)
+            if caps is not None:
+                return caps
+        raise DeviceError(self.port, f"unexpected reply to 'version': {lines}")
+
     def plan_info(self) -> int | None:
         """The id of the plan on the device (`plan info`), None if it has none."""
         for line in self.command("plan info"):
@@ -223,6 +245,86 @@ class Device:
         time.sleep(UPLOAD_TIMEOUT_S + 0.3)
 
 
+@dataclass(frozen=True)
+class Capabilities:
+    """The device's `version` line (docs/console.md): limits in plan.bin's
+    integer units (1e-4 rad, 1e-3 rad/s, 1e-3 rad/s^2), as the firmware
+    holds them, so that check_fits decides exactly as the firmware does."""
+
+    firmware: str
+    board: str
+    plan_version: int
+    max_steps: int
+    max_bytes: int
+    phi_min: int
+    left: tuple[int, int]
+    right: tuple[int, int]
+    omega_max: int
+    accel_max: int
+    tick_hz: int
+
+    _LINE = re.compile(r"version (\S+) board:(\S+) plan:(\d+) steps:(\d+) bytes:(\d+) settings:\d+ "
+                       r"phi_min:(-?[\d.]+) left:(-?[\d.]+)\.\.(-?[\d.]+) right:(-?[\d.]+)\.\.(-?[\d.]+) "
+                       r"omega_max:([\d.]+) accel_max:([\d.]+) tick_hz:(\d+)")
+
+    @classmethod
+    def parse(cls, line: str) -> "Capabilities | None":
+        m = cls._LINE.match(line)
+        if not m:
+            return None
+        g = m.groups()
+
+        def e4(t: str) -> int:  # exact: 4 decimals
+            return round(float(t) * 1e4)
+
+        def e3(t: str) -> int:
+            return round(float(t) * 1e3)
+
+        return cls(g[0], g[1], int(g[2]), int(g[3]), int(g[4]), e4(g[5]), (e4(g[6]), e4(g[7])),
+                   (e4(g[8]), e4(g[9])), e3(g[10]), e3(g[11]), int(g[12]))
+
+
+_PI_E4 = 31416    # round(pi * 1e4), as the firmware (kin.h)
+_PALM_TOL = 2     # the firmware's palm range tolerance, 1e-4 rad (KIN_PALM_TOL)
+
+
+def check_fits(plan: bytes, caps: Capabilities) -> tuple[int, str] | None:
+    """Would the device refuse this (well-formed) plan? (code, why) with the
+    firmware's error code, or None. The same checks, in the same order and
+    in the same integers, as the firmware's plan_check_limits (plan.c);
+    the step duration (code 44) is left to the device."""
+    version, step_count = plan[4], plan[6]
+    if version != caps.plan_version:
+        return 22, f"plan format {version}, the device reads format {caps.plan_version}"
+    if step_count > caps.max_steps or len(plan) > caps.max_bytes:
+        return 23, f"{step_count} steps / {len(plan)} bytes, the device takes {caps.max_steps} / {caps.max_bytes}"
+    load_phi, load_beta, accel = struct.unpack_from("<HhH", plan, 14)
+    if accel > caps.accel_max:
+        return 43, f"accel {accel / 1e3:.3f} rad/s^2 > the device's accel_max {caps.accel_max / 1e3:.3f}"
+
+    def point(where: str, phi: int, beta: int) -> tuple[int, str] | None:
+        if phi < caps.phi_min:
+            return 40, f"{where}: phi {phi / 1e4:.4f} rad < the device's phi_min {caps.phi_min / 1e4:.4f}"
+        for name, psi2, (lo, hi) in (("left", _PI_E4 + phi + 2 * beta, caps.left),
+                                     ("right", _PI_E4 - phi + 2 * beta, caps.right)):
+            if not 2 * (lo - _PALM_TOL) <= psi2 <= 2 * (hi + _PALM_TOL):
+                return 41, (f"{where}: {name} palm at {psi2 / 2e4:.4f} rad, outside the device's travel "
+                            f"{lo / 1e4:.4f}..{hi / 1e4:.4f}")
+        return None
+
+    bad = point("the loading pose", load_phi, load_beta)
+    if bad:
+        return bad
+    for i in range(step_count):
+        _kind, _dwell, phi, beta, omega = struct.unpack_from("<BBHhH", plan, 28 + 8 * i)
+        bad = point(f"step {i + 1}", phi, beta)
+        if bad:
+            return bad
+        if omega > caps.omega_max:
+            return 42, f"step {i + 1}: omega {omega / 1e3:.3f} rad/s > the device's omega_max {caps.omega_max / 1e3:.3f}"
+    return None
+
+
 def check_plan_bytes(data: bytes, source: str) -> int:
     """Validate plan.bin bytes with the compiler's decoder before sending
     them; returns the plan id. Raises PlanError for a file that is not a
@@ -239,7 +341,9 @@ def flash(plan: bytes, port: str, *, source: str = "plan", baud: int = BAUD, rep
     """Upload `plan` (plan.bin bytes) to the device on `port` and confirm it.
 
     Returns the plan id, which the device reported on commit and again in
-    `plan info`. `ser` is an already open pyserial object (tests)."""
+    `plan info`. A plan the device could not run (its `version` limits:
+    check_fits) raises DeviceError with the firmware's code before any of
+    it is sent. `ser` is an already open pyserial object (tests)."""
     plan = bytes(plan)
     want = check_plan_bytes(plan, source)
     own = ser is None
@@ -248,6 +352,13 @@ def flash(plan: bytes, port: str, *, source: str = "plan", baud: int = BAUD, rep
     try:
         dev = Device(ser, port, reply_timeout=reply_timeout, retries=retries, sync_timeout=sync_timeout)
         dev.sync()
+        caps = dev.capabilities()
+        if caps is not None:
+            misfit = check_fits(plan, caps)
+            if misfit is not None:
+                code, why = misfit
+                raise DeviceError(port, f"the device cannot run this plan, not sent: {error_text(code)} ({why}; "
+                                        f"palmorient {caps.firmware} on {caps.board})", code)
         got = dev.upload(plan, progress)
         if got != want:
             raise DeviceError(port, f"the device committed plan {got:08X}, not {want:08X}")
