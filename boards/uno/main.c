@@ -48,8 +48,7 @@
 
 static struct fw g_fw;
 
-static volatile uint16_t pwm_next[2];      /* OCR values for the next frame */
-static volatile uint8_t tccr1a_next = _BV(WGM11); /* ... and the outputs connected (COM1x1) or not */
+static volatile uint16_t pwm_next[2];      /* OCR values for the next frame; 0: the output off */
 static volatile uint8_t tx_buf[UNO_TX_SIZE];
 static volatile uint8_t tx_head, tx_tail;
 static volatile uint8_t ticks_due;
@@ -96,9 +95,16 @@ ISR(TIMER1_OVF_vect)
 #ifdef UNO_PROBE
     PORTB |= _BV(PB3);
 #endif
-    OCR1A = pwm_next[0];
-    OCR1B = pwm_next[1];
-    TCCR1A = tccr1a_next; /* an output switched on or off here, at the frame start: never a cut or runt pulse */
+    uint16_t a = pwm_next[0], b = pwm_next[1];
+    uint8_t t = _BV(WGM11);
+    OCR1A = a;
+    OCR1B = b;
+    /* an output switched on or off here, at the frame start: never a cut or runt pulse */
+    if (a)
+        t |= _BV(COM1A1);
+    if (b)
+        t |= _BV(COM1B1);
+    TCCR1A = t;
 #ifdef UNO_PROBE
     PORTB &= (uint8_t)~_BV(PB3);
 #endif
@@ -107,10 +113,11 @@ ISR(TIMER1_OVF_vect)
 void hal_pwm_write(uint8_t channel, uint16_t half_us)
 {
     /* 0 = off: OCR = 0 gives a 1-count glitch in fast PWM, so the output
-     * is disconnected instead. Both take effect in the overflow interrupt
-     * at the next frame start (connecting here, mid-frame, gave a 0.5 us
-     * runt pulse in simavr when the outputs came on). */
-    uint8_t sreg, com = channel ? _BV(COM1B1) : _BV(COM1A1);
+     * is disconnected instead (pwm_next 0; no pulse is that short). Both
+     * take effect in the overflow interrupt at the next frame start
+     * (connecting here, mid-frame, gave a 0.5 us runt pulse in simavr when
+     * the outputs came on). */
+    uint8_t sreg;
     if (channel > 1)
         return;
     if (half_us > PWM_TOP)
@@ -119,10 +126,6 @@ void hal_pwm_write(uint8_t channel, uint16_t half_us)
     cli();
     /* non-inverting fast PWM is high for OCR + 1 counts */
     pwm_next[channel] = half_us ? (uint16_t)(half_us - 1u) : 0u;
-    if (half_us)
-        tccr1a_next |= com;
-    else
-        tccr1a_next &= (uint8_t)~com;
     SREG = sreg;
 }
 
@@ -243,9 +246,8 @@ static void timers_start(void)
      * first frame starts (TCNT2 = 124 -> compare after 125 counts) and stays
      * locked to the frames (one clock) */
     GTCCR = _BV(TSM) | _BV(PSRASY) | _BV(PSRSYNC);
-    OCR1A = pwm_next[0];            /* the first frame too */
+    OCR1A = pwm_next[0];            /* the first frame too (the outputs are off at power-up) */
     OCR1B = pwm_next[1];
-    TCCR1A = tccr1a_next;
     TCNT1 = 0;
     TCNT2 = 124;
     tick_acc_us = (uint16_t)(tick_period_us - TICK_BASE_US);

@@ -71,7 +71,8 @@ PYEOF
 cat > "$out/avr_tick_bench.c" <<'CEOF'
 /* ATmega328P firmware for the benchmark: the core with a
  * minimal HAL (real EEPROM, no UART, no PWM hardware), a plan copied into
- * EEPROM slot 0 from flash, then `run` and fw_tick back to back. PB0 is high
+ * EEPROM slot 0 from flash, then `run` (from the outputs off: the loading
+ * pose at once, the 1 s settle) and fw_tick back to back. PB0 is high
  * during each fw_tick, PB1 goes high when the run is over; the simavr
  * harness (avr_cycles.c, below) times PB0 in CPU cycles. */
 #include <avr/eeprom.h>
@@ -93,6 +94,9 @@ uint8_t hal_storage_read(uint16_t a) { return eeprom_read_byte((const uint8_t *)
 void hal_storage_write(uint16_t a, uint8_t v) { eeprom_write_byte((uint8_t *)a, v); }
 void hal_tick_set_rate(uint16_t hz) { (void)hz; }
 void hal_watchdog_kick(void) {}
+uint8_t hal_reset_cause(void) { return FW_RESET_POWER_ON; }
+uint8_t hal_line_start(void) { return 0; }
+void hal_line_outputs(uint8_t r, uint8_t f) { (void)r; (void)f; }
 
 int main(void)
 {
@@ -221,7 +225,10 @@ uint8_t hal_storage_read(uint16_t a) { return (uint8_t)a; }
 void hal_storage_write(uint16_t a, uint8_t v) { (void)a; (void)v; }
 void hal_tick_set_rate(uint16_t hz) { (void)hz; }
 void hal_watchdog_kick(void) {}
-int main(void) { fw_init(&fw); for (;;) { fw_rx_byte(&fw, 'x'); fw_poll(&fw); fw_tick(&fw); } }
+uint8_t hal_reset_cause(void) { return FW_RESET_POWER_ON; }
+uint8_t hal_line_start(void) { return 0; }
+void hal_line_outputs(uint8_t r, uint8_t f) { (void)r; (void)f; }
+int main(void) { fw_init(&fw); for (;;) { fw_rx_byte(&fw, 'x'); fw_poll(&fw); fw_tick(&fw); fw_tick_late(&fw, 2); } }
 CEOF
 avr-gcc -mmcu=atmega328p -std=c99 -Os -ffunction-sections -fdata-sections -Wl,--gc-sections \
   -Ifirmware firmware/*.c "$out/avr_main.c" -o "$out/core_avr.elf"

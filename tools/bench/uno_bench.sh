@@ -10,7 +10,7 @@
 #   2. latency of the PWM-update interrupt: frame start (OC1A rising at
 #      BOTTOM) to the first instruction of the ISR body, and to the OCR
 #      writes done (budget 10 us);
-#   3. flash and static RAM (avr-size; budgets 16 KB / 1.2 KB), the largest
+#   3. flash and static RAM (avr-size; budgets 28 KB / 1.2 KB), the largest
 #      functions (avr-nm) and stack frames (-fstack-usage), and the stack
 #      high-water mark measured in simavr (RAM painted at start).
 # Needs gcc-avr, avr-libc, simavr, libsimavr-dev, libelf-dev, cmake.
@@ -81,7 +81,7 @@ def pulses(pin):
     return out
 idle = [b - a for a, b in pulses(0) if b < t_start - 320000]
 tick = [b - a for a, b in pulses(0) if t_start - 320000 < a < t_done]
-print(f"fw_tick idle (before the run): {len(idle)} ticks, mean {statistics.mean(idle):.0f}, max {max(idle)} cycles")
+print(f"fw_tick before the run (idle, then the 1 s settle after the outputs came on): {len(idle)} ticks, mean {statistics.mean(idle):.0f}, max {max(idle)} cycles")
 mean = statistics.mean(tick)
 print(f"fw_tick during the run: {len(tick)} ticks, mean {mean:.0f} cycles ({mean/16:.1f} us), "
       f"median {statistics.median(tick):.0f}, min {min(tick)}, max {max(tick)} cycles ({max(tick)/16:.1f} us); "

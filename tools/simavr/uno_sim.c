@@ -13,7 +13,7 @@
  * simulated time runs at most X times real time (default 1; 0 = as fast as
  * possible). --stack-report: at exit, print the stack's high-water mark
  * on stderr (the RAM is painted at start; the deepest byte written between
- * the end of .bss and RAMEND, scanning up from the bottom). --profile FILE: at exit, write
+ * the end of .bss and .noinit and RAMEND, scanning up from the bottom). --profile FILE: at exit, write
  * "BYTE_ADDRESS CYCLES" for every instruction executed while PB0 is high
  * (the UNO_PROBE build's fw_tick window; interrupts inside it count too).
  * --eeprom-write-us N: an EEPROM byte write keeps EEPE set for N us (the
@@ -47,6 +47,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <gelf.h>
+#include <libelf.h>
 #include <simavr/avr_eeprom.h>
 #include <simavr/avr_ioport.h>
 #include <simavr/avr_timer.h>
@@ -208,6 +210,32 @@ static void after_reset(const char *kind)
     uart_setup();
     if (logf)
         fprintf(logf, "r %llu %s\n", (unsigned long long)NOW(), kind);
+}
+
+/* The size of the ELF's .noinit section (variables kept over a reset, after
+ * .bss): not stack, for --stack-report. */
+static int noinit_size(const char *path)
+{
+    int fd = open(path, O_RDONLY), size = 0;
+    Elf *e;
+    Elf_Scn *scn = NULL;
+    size_t shstr;
+    if (fd < 0)
+        return 0;
+    elf_version(EV_CURRENT);
+    e = elf_begin(fd, ELF_C_READ, NULL);
+    if (e && elf_getshdrstrndx(e, &shstr) == 0) {
+        while ((scn = elf_nextscn(e, scn)) != NULL) {
+            GElf_Shdr sh;
+            const char *name;
+            if (gelf_getshdr(scn, &sh) && (name = elf_strptr(e, shstr, sh.sh_name)) && !strcmp(name, ".noinit"))
+                size = (int)sh.sh_size;
+        }
+    }
+    if (e)
+        elf_end(e);
+    close(fd);
+    return size;
 }
 
 static uint8_t ee_shadow[EE_SIZE];
@@ -501,14 +529,14 @@ int main(int argc, char **argv)
          * locals, with -flto) does not end the scan, as it would scanning
          * down from RAMEND. */
         int a, lowest = avr->ramend + 1;
-        int bottom = 0x100 + (int)fw.datasize + (int)fw.bsssize;
+        int bottom = 0x100 + (int)fw.datasize + (int)fw.bsssize + noinit_size(elf);
         for (a = bottom; a <= avr->ramend; a++)
             if (avr->data[a] != 0xAA) {
                 lowest = a;
                 break;
             }
         fprintf(stderr, "uno_sim: stack high-water %d bytes (RAMEND 0x%X, lowest touched 0x%X, "
-                "%d bytes never touched above .bss end 0x%X)\n",
+                "%d bytes never touched above the end of .bss and .noinit, 0x%X)\n",
                 avr->ramend - lowest + 1, avr->ramend, lowest, lowest - bottom, bottom);
     }
     return 0;

@@ -1,13 +1,18 @@
 /* libFuzzer target: the console line parser and everything a line can
- * reach (jog, pulse, cal, set, run, upload mode, real-time characters),
- * fed byte by byte with ticks in between. Invariants: the device never
- * crashes or reads out of bounds (ASan/UBSan), the outputs stay inside
- * 500..2500 us, and the console still answers an empty line with ok. */
+ * reach (jog, pulse, cal, set, run, upload mode, real-time characters,
+ * unlock, version, the late-tick report), fed byte by byte with ticks in
+ * between. The device starts homed (the outputs on), or, for one input
+ * size in six, after a reset that raises an alarm (the reset cause comes
+ * from the size, so that no input byte changes its meaning). Invariants:
+ * the device never crashes or reads out of bounds (ASan/UBSan), the
+ * outputs stay inside 500..2500 us (or off), and the console still
+ * answers an empty line with ok. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fake_hal.h"
 #include "fw.h"
+#include "hal.h"
 #include "kin.h"
 
 static struct fw fw;
@@ -19,13 +24,24 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size > 4096)
         return 0;
     fake_reset();
+    fake.reset_cause = (uint8_t)(size % 6u == 5u ? FW_RESET_WATCHDOG | FW_RESET_MOVING : FW_RESET_POWER_ON);
     fw_init(&fw);
+    for (i = 0; i < 5u; i++)
+        fw_rx_byte(&fw, (uint8_t)"home\n"[i]);
+    for (k = 0; k < 100 && (k == 0 || fw_busy(&fw)); k++) {
+        fw_poll(&fw);
+        fw_tick(&fw);
+    }
+    fake_clear_output();
     for (i = 0; i < size; i++) {
         fw_rx_byte(&fw, data[i]);
         if ((i & 3u) == 0u)
             fw_poll(&fw);
-        if ((i & 15u) == 0u)
+        if ((i & 15u) == 0u) {
+            if ((i & 255u) == 0u)
+                fw_tick_late(&fw, 3); /* the board found three ticks due */
             fw_tick(&fw);
+        }
         if (fake.out_len > FAKE_OUT_SIZE / 2)
             fake_clear_output();
     }
