@@ -453,16 +453,18 @@ void exec_sync_pose(struct exec *ex)
 void exec_raw_pulse(struct exec *ex, uint8_t channel, uint16_t half_us, const struct settings *s)
 {
     int32_t psi_l, psi_r, phi, beta;
+    uint8_t ok;
     ex->state = EX_IDLE;
     ex->raw = 1;
     ex->pulse[channel] = half_us;
-    psi_l = kin_angle_of_pulse(&s->cal[HAL_PWM_LEFT], ex->pulse[HAL_PWM_LEFT]);
-    psi_r = kin_angle_of_pulse(&s->cal[HAL_PWM_RIGHT], ex->pulse[HAL_PWM_RIGHT]);
+    /* known where a raw pulse may go (the travel widened by FW_CAL_MARGIN):
+     * a jog or home from there moves, starting at these very pulses */
+    ok = kin_raw_ok(&s->cal[HAL_PWM_LEFT], ex->pulse[HAL_PWM_LEFT], &psi_l);
+    ok &= kin_raw_ok(&s->cal[HAL_PWM_RIGHT], ex->pulse[HAL_PWM_RIGHT], &psi_r);
     kin_pose_from_palms(psi_l, psi_r, &phi, &beta);
     ex->phi = phi;
     ex->beta = beta;
-    ex->pose_known = kin_in_cone(phi, beta) && kin_palm_in_range(&s->cal[HAL_PWM_LEFT], 2 * psi_l) &&
-                     kin_palm_in_range(&s->cal[HAL_PWM_RIGHT], 2 * psi_r);
+    ex->pose_known = ok; /* a palm within the margin past horizontal is outside the cone, and still known */
 }
 
 FW_NOINLINE void exec_hold(struct exec *ex)

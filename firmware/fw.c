@@ -29,8 +29,8 @@ void fw_reload_plan(struct fw *fw)
 
 /* To the home pose: the stored plan's loading pose (when the calibration
  * reaches it), else phi 90 deg, beta 0. A move at the jog speed; from the
- * outputs off or an unknown pose the pulses jump there and settle
- * (exec_settle). [home done] when it ends. */
+ * outputs off the pulses jump there and settle (exec_settle). [home done]
+ * when it ends. */
 static void go_home(struct fw *fw)
 {
     int32_t phi = DEFAULT_HOME_PHI, beta = 0;
@@ -41,7 +41,11 @@ static void go_home(struct fw *fw)
             beta = b;
         }
     }
-    if (fw->ex.pose_known && !exec_off(&fw->ex))
+    /* with the outputs on a move starts at the very pulses the servos have
+     * (the pulse line is the calibration of the pose they give), even when
+     * that pose is outside the soft limits or the cone (a palm a little past
+     * horizontal after a calibration pulse): never a jump */
+    if (!exec_off(&fw->ex))
         exec_move_to(&fw->ex, phi, beta, &fw->set);
     else
         exec_settle(&fw->ex, phi, beta, &fw->set);

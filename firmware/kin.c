@@ -76,7 +76,7 @@ int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse)
     return line_at(c, pulse, LINE_INVERSE);
 }
 
-uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)
+KIN_NOINLINE uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)
 {
     return within(psi2, INT32_C(2) * (c->lo - KIN_PALM_TOL), INT32_C(2) * (c->hi + KIN_PALM_TOL));
 }

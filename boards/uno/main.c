@@ -206,8 +206,7 @@ void hal_storage_write(uint16_t addr, uint8_t value)
 {
     if (addr > E2END)
         return;
-    wdt_reset();
-    eeprom_write_byte((uint8_t *)addr, value); /* waits for the previous write (3.4 ms) */
+    eeprom_write_byte((uint8_t *)addr, value); /* waits for the previous write (3.4 ms); the core kicks the watchdog */
     eeprom_busy_wait();
 }
 

@@ -380,6 +380,22 @@ static void test_raw_pulse_ramps_at_the_jog_speed(void)
     ASSERT_OK(cmd("pulse left 2262.5"));
     settle();
     ASSERT_ERROR(E_SOFT_LIMIT, cmd("pulse left 2300")); /* 185.6 deg */
+    /* from there (past the travel, inside the margin) home moves: no jump */
+    TEST_ASSERT_NOT_NULL(strstr(cmd("status"), "left:181.41,2262.5"));
+    ASSERT_OK(cmd("home"));
+    last = fake.pwm[HAL_PWM_LEFT];
+    max_step = 0;
+    for (i = 0; i < 1000 && fw_busy(&fw); i++) {
+        uint16_t d;
+        fw_tick(&fw);
+        fw_poll(&fw);
+        d = (uint16_t)(fake.pwm[HAL_PWM_LEFT] > last ? fake.pwm[HAL_PWM_LEFT] - last : last - fake.pwm[HAL_PWM_LEFT]);
+        if (d > max_step)
+            max_step = d;
+        last = fake.pwm[HAL_PWM_LEFT];
+    }
+    TEST_ASSERT_EQUAL(3700, fake.pwm[HAL_PWM_LEFT]);
+    TEST_ASSERT_TRUE_MESSAGE(max_step <= 21, "home jumped");
 }
 
 /* phi_min and the travel cannot pass the rig's hard limits (fw_config.h). */
