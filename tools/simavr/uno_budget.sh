@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Budget check of the Uno firmware (flash <= 28 KB, static RAM <= 1.2 KB):
+# Budget check of the Uno firmware (flash <= 28 KB, static RAM <= 1.2 KB;
+# over budget exits 1, which fails the uno_budget ctest and CI):
 #   uno_budget.sh palmorient-uno.elf [OBJDIR-with-.su-files]
 # Prints the measured numbers next to the budgets and fails when one is over.
 # The largest stack frames (-fstack-usage) are listed for information; the
@@ -47,14 +48,14 @@ elf=$1
 objdir=${2:-}
 FLASH_BUDGET=${FLASH_BUDGET:-28672}   # 28 KB
 RAM_BUDGET=${RAM_BUDGET:-1228}   # 1.2 KB
-read -r text data bss < <(avr-size -A "$elf" | awk '$1==".text"{t=$2} $1==".data"{d=$2} $1==".bss"{b=$2} END{print t+0, d+0, b+0}')
+read -r text data bss noinit < <(avr-size -A "$elf" | awk '$1==".text"{t=$2} $1==".data"{d=$2} $1==".bss"{b=$2} $1==".noinit"{n=$2} END{print t+0, d+0, b+0, n+0}')
 flash=$((text + data))
-ram=$((data + bss))
+ram=$((data + bss + noinit))
 status=0
 printf 'uno_budget: flash %d bytes (.text %d + .data %d), budget %d: %s\n' "$flash" "$text" "$data" "$FLASH_BUDGET" \
   "$([ "$flash" -le "$FLASH_BUDGET" ] && echo ok || echo OVER)"
-printf 'uno_budget: static RAM %d bytes (.data %d + .bss %d), budget %d: %s; %d of 2048 left for the stack\n' \
-  "$ram" "$data" "$bss" "$RAM_BUDGET" "$([ "$ram" -le "$RAM_BUDGET" ] && echo ok || echo OVER)" $((2048 - ram))
+printf 'uno_budget: static RAM %d bytes (.data %d + .bss %d + .noinit %d), budget %d: %s; %d of 2048 left for the stack\n' \
+  "$ram" "$data" "$bss" "$noinit" "$RAM_BUDGET" "$([ "$ram" -le "$RAM_BUDGET" ] && echo ok || echo OVER)" $((2048 - ram))
 [ "$flash" -le "$FLASH_BUDGET" ] || status=1
 [ "$ram" -le "$RAM_BUDGET" ] || status=1
 if [ -n "$objdir" ] && ls "$objdir"/*.su >/dev/null 2>&1; then
