@@ -79,6 +79,7 @@ void fw_init(struct fw *fw)
     fw->line.raw = fw->line.level = hal_line_start() ? 1u : 0u; /* an input held at power-up is no edge */
 #endif
     fw->reset_cause = (uint8_t)(cause & (uint8_t)~FW_RESET_MOVING);
+    fw->set_found = set;
     console_banner(fw);
     if (set != SET_OK)
         console_settings(fw, set);
@@ -225,7 +226,9 @@ void fw_poll(struct fw *fw)
         r->tail = r->head; /* a reset discards pending input */
         console_discard(&fw->con);
         fw->reset_cause = FW_RESET_CTRL_X;
-        console_banner(fw); /* an alarm stays (Grbl's) */
+        console_banner(fw);
+        if (fw->alarm != A_NONE)
+            console_alarm(fw); /* an alarm stays (Grbl's), and says so */
     }
     if (r->rt_hold) {
         r->rt_hold = 0;
@@ -301,8 +304,13 @@ uint8_t fw_busy(const struct fw *fw) { return exec_busy(&fw->ex); }
 
 void fw_banner(struct fw *fw)
 {
-    if (!fw->rx.binary)
-        console_banner(fw);
+    if (fw->rx.binary)
+        return;
+    console_banner(fw);
+    if (fw->set_found != SET_OK)
+        console_settings(fw, fw->set_found);
+    if (fw->alarm != A_NONE)
+        console_alarm(fw);
 }
 
 uint8_t fw_rx_room(const struct fw *fw)

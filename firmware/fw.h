@@ -66,6 +66,7 @@ struct fw {  /* members in the order that gives the smallest AVR code (the setti
     uint8_t late;          /* ticks that ran late during the motion under way (FW_LATE_TICKS_MAX) */
     uint8_t skip;          /* ticks of a backlog that only count the time (fw_tick_late) */
     uint8_t moved;         /* something moved at the last tick */
+    uint8_t set_found;     /* what store_load_settings found at power-up (SET_*), for fw_banner */
 #if FW_LINE_IO
     struct line line;
 #endif
@@ -90,8 +91,9 @@ void fw_tick(struct fw *fw);
  * moved at the last tick, all but the last of them only count the time
  * (a motion that started meanwhile starts at the last one). */
 void fw_tick_late(struct fw *fw, uint8_t due);
-/* The banner again, for a board whose port a terminal opened after the
- * power-up one went out (the host's pty; an Uno resets instead): not in
+/* The banner again, with the power-up's settings note and the alarm in
+ * effect, for a board whose port a terminal opened after the power-up
+ * messages went out (the host's pty; an Uno resets instead): not in
  * upload mode. */
 void fw_banner(struct fw *fw);
 /* Is something moving (the host board runs ticks back to back then)? */

@@ -527,9 +527,14 @@ static void test_reset_cause_in_the_banner_and_the_alarms(void)
     ASSERT_ERROR(E_ALARM, cmd("run"));
     ASSERT_ERROR(E_ALARM, cmd("pulse left 1500"));
     ASSERT_OK(cmd("cal show")); /* what does not move is allowed */
-    fw_rx_byte(&fw, 0x18);      /* Ctrl-X keeps the alarm */
+    fw_rx_byte(&fw, 0x18);      /* Ctrl-X keeps the alarm, and says so */
     fw_poll(&fw);
-    TEST_ASSERT_NOT_NULL(strstr(fake_take_output(), "reset:ctrl-x"));
+    r = fake_take_output();
+    TEST_ASSERT_NOT_NULL_MESSAGE(strstr(r, "reset:ctrl-x\r\n[alarm:1 "), r);
+    /* a terminal that opened the port late (the host's pty) gets it all again */
+    fw_banner(&fw);
+    r = fake_take_output();
+    TEST_ASSERT_NOT_NULL_MESSAGE(strstr(r, "reset:ctrl-x\r\n[settings: none stored: the nominal table]\r\n[alarm:1 "), r);
     ASSERT_ERROR(E_ALARM, cmd("home"));
     ASSERT_OK(cmd("unlock"));
     ASSERT_OK(cmd("home"));
