@@ -76,9 +76,16 @@ int32_t kin_angle_of_pulse(const struct servo_cal *c, uint16_t pulse)
     return line_at(c, pulse, LINE_INVERSE);
 }
 
-uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)
+KIN_NOINLINE uint8_t kin_palm_in_range(const struct servo_cal *c, int32_t psi2)
 {
     return within(psi2, INT32_C(2) * (c->lo - KIN_PALM_TOL), INT32_C(2) * (c->hi + KIN_PALM_TOL));
+}
+
+uint8_t kin_raw_ok(const struct servo_cal *c, uint16_t pulse, int32_t *psi)
+{
+    int32_t a = kin_angle_of_pulse(c, pulse);
+    *psi = a;
+    return within(a, (int32_t)c->lo - FW_CAL_MARGIN, (int32_t)c->hi + FW_CAL_MARGIN);
 }
 
 uint8_t kin_palms_in_range(const struct servo_cal *cal, int32_t phi, int32_t beta)
