@@ -31,7 +31,7 @@ def _cmd_part(args) -> int:
 
     picture_format(args.output)
     part = load_part(args.part)
-    save_figure(part_figure(part.geometry, part.vertices, part.name, part.units), args.output)
+    save_figure(part_figure(part.geometry, part.vertices, part.name, part.units, part.holes), args.output)
     return 0
 
 

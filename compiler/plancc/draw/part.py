@@ -1,7 +1,7 @@
 """`plancc draw part`: the part as the mechanics see it (docs/pictures.md).
 
-The outline of the part file, its convex hull with every hull edge labelled
-by name (stable edges drawn solid, unstable ones dashed, after
+The outline of the part file and its holes, its convex hull with every hull
+edge labelled by name (stable edges drawn solid, unstable ones dashed, after
 plancc.mechanics.stability), the hull vertex indices v_k, the CG and, on each stable
 edge, the CG's perpendicular foot.
 """
@@ -50,9 +50,9 @@ def edge_labels(geom: PartGeometry) -> list[EdgeLabel]:
     return out
 
 
-def part_figure(geom: PartGeometry, outline=None, name: str = "", units: str = ""):
+def part_figure(geom: PartGeometry, outline=None, name: str = "", units: str = "", holes=()):
     """The figure of `plancc draw part`. `outline`: the part file's vertices
-    (the hull if None)."""
+    (the hull if None); `holes`: its holes (vertex arrays), drawn white."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Polygon
 
@@ -60,6 +60,9 @@ def part_figure(geom: PartGeometry, outline=None, name: str = "", units: str = "
     ax = fig.add_subplot(1, 1, 1)
     pts = geom.hull if outline is None else np.asarray(outline, dtype=float)
     ax.add_patch(Polygon(pts, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.0, zorder=2))
+    for hole in holes:
+        ax.add_patch(Polygon(np.asarray(hole, dtype=float), closed=True, facecolor="white",
+                             edgecolor=PART_EDGE, lw=0.8, zorder=2.2))
     labels = edge_labels(geom)
     for e in labels:
         (ax_, ay), (bx, by) = e.ends
@@ -96,11 +99,14 @@ def part_figure(geom: PartGeometry, outline=None, name: str = "", units: str = "
     n_stable = sum(e.stable for e in labels)
     ax.set_title(f"{name or 'part'}: {geom.n} hull edges, {n_stable} stable", fontsize=11)
     # the legend below the axes: inside, it covered vertex labels
-    fig.legend(handles=[Line2D([], [], color=STABLE_COLOR, lw=2.6, label="stable edge"),
-                        Line2D([], [], color=UNSTABLE_COLOR, lw=1.6, ls="--", label="unstable edge"),
-                        Line2D([], [], color=CG_COLOR, marker="+", ls="none", ms=10, mew=2, label="CG"),
-                        Line2D([], [], color="#555555", marker="|", ls="none", ms=8,
-                               label="CG's foot on a stable edge")],
-               loc="lower center", ncol=4, fontsize=7, frameon=False)
+    handles = [Line2D([], [], color=STABLE_COLOR, lw=2.6, label="stable edge"),
+               Line2D([], [], color=UNSTABLE_COLOR, lw=1.6, ls="--", label="unstable edge"),
+               Line2D([], [], color=CG_COLOR, marker="+", ls="none", ms=10, mew=2, label="CG"),
+               Line2D([], [], color="#555555", marker="|", ls="none", ms=8,
+                      label="CG's foot on a stable edge")]
+    if len(holes):
+        handles.append(Polygon([[0, 0]], closed=True, facecolor="white", edgecolor=PART_EDGE, lw=0.8,
+                               label=f"hole{'s' if len(holes) > 1 else ''} ({len(holes)})"))
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7, frameon=False)
     fig.tight_layout(rect=(0.0, 0.05, 1.0, 1.0))
     return fig

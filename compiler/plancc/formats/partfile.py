@@ -3,7 +3,7 @@
 The JSON Schema in plancc/formats/schemas/part.schema.json defines the format; this
 module checks a file against it and then checks what a schema cannot say
 (a simple outline of nonzero area, a CG inside the hull, one name per hull
-edge, a goal that names a real edge). Every problem becomes one PartError
+edge, a goal that names a real edge, holes inside the outline and apart). Every problem becomes one PartError
 "FILE: PLACE: problem", never a traceback.
 
 The JSON helpers here (read_json, check_schema) are shared with rigfile.
@@ -24,6 +24,7 @@ import numpy as np
 import shapely
 
 from plancc.errors import InputError, PartError
+from plancc.formats.cad.lamina import lamina_properties
 from plancc.model.geometry import PartGeometry, part_geometry
 from plancc.model.states import PALMS, State
 
@@ -227,6 +228,7 @@ class Part:
     goal: str | None
     source: str
     geometry: PartGeometry
+    holes: tuple[np.ndarray, ...] = ()   # the optional `holes`, each an M x 2 array
 
 
 def _frozen(a) -> np.ndarray:
@@ -263,23 +265,25 @@ def _crossing(points: np.ndarray) -> tuple[int, int] | None:
     return None
 
 
-def outline_problem(v: np.ndarray) -> str | None:
-    """Why `v` (N x 2) is not a simple polygon of nonzero area, or None."""
+def outline_problem(v: np.ndarray, place: str = "vertices", what: str = "outline") -> str | None:
+    """Why `v` (N x 2) is not a simple polygon of nonzero area, or None.
+
+    `place` names the points in the message (vertices, holes[2]), `what` the ring."""
     pts, orig = _collapse_repeats(v)
     if len(np.unique(pts, axis=0)) < 3:
         return f"needs at least 3 distinct points, got {len(np.unique(pts, axis=0))}"
     span = float(np.max(np.ptp(pts, axis=0)))
     hull_area = shapely.MultiPoint(pts).convex_hull.area
     if hull_area <= 1e-9 * span * span:
-        return "all points lie on one line: the outline has zero area"
+        return f"all points lie on one line: the {what} has zero area"
     if not shapely.LinearRing(pts).is_simple:
         hit = _crossing(pts)
         if hit is None:
-            return "the outline touches or crosses itself"
+            return f"the {what} touches or crosses itself"
         m = len(pts)
         (a, b), (c, d) = ((orig[k], orig[(k + 1) % m]) for k in hit)
-        return (f"the outline touches or crosses itself: the side vertices[{a}]-vertices[{b}] "
-                f"meets the side vertices[{c}]-vertices[{d}]")
+        return (f"the {what} touches or crosses itself: the side {place}[{a}]-{place}[{b}] "
+                f"meets the side {place}[{c}]-{place}[{d}]")
     return None
 
 
@@ -313,6 +317,27 @@ def parse_state(geometry: PartGeometry, text: str, source: str, place: str,
                 f"({', '.join(names)}) nor an edge index 0..{geometry.n - 1}")
 
 
+def _check_holes(outline: np.ndarray, holes: list, source: str) -> tuple[np.ndarray, ...]:
+    """Each hole a simple polygon strictly inside the outline, touching
+    neither the outline nor another hole; returns them as frozen arrays."""
+    out = tuple(_frozen(h) for h in holes)
+    shell = shapely.Polygon(outline)
+    rings = []
+    for i, h in enumerate(out):
+        problem = outline_problem(h, f"holes[{i}]", "hole")
+        if problem:
+            raise PartError(source, f"holes[{i}]", problem)
+        ring = shapely.Polygon(h)
+        if not shell.contains_properly(ring):
+            raise PartError(source, f"holes[{i}]",
+                            "is not strictly inside the outline (it crosses, touches or lies outside `vertices`)")
+        for j, other in enumerate(rings):
+            if ring.intersects(other):
+                raise PartError(source, f"holes[{i}]", f"overlaps or touches holes[{j}]")
+        rings.append(ring)
+    return out
+
+
 def part_from_dict(data: dict, source: str) -> Part:
     """Validate the parsed contents of a part file and build the Part."""
     check_schema(data, "part.schema.json", source, PartError)
@@ -322,7 +347,20 @@ def part_from_dict(data: dict, source: str) -> Part:
         raise PartError(source, "vertices", problem)
     cg = None if data.get("center_of_mass") is None else _frozen(data["center_of_mass"])
     rho = data.get("radius_of_gyration")
-    geom = part_geometry(vertices, cg, rho)
+    holes = _check_holes(vertices, data["holes"], source) if data.get("holes") else ()
+    if holes:
+        # the defaults become the uniform lamina's with its holes (thesis §2.1);
+        # a part without holes takes part_geometry's defaults as before
+        lam = lamina_properties(vertices, holes)
+        if rho is None and cg is None:
+            rho_used = lam.rho
+        elif rho is None:   # the lamina's about the given CG (parallel axes)
+            rho_used = float(np.sqrt(lam.rho ** 2 + np.sum((lam.cg - cg) ** 2)))
+        else:
+            rho_used = rho
+        geom = part_geometry(vertices, lam.cg if cg is None else cg, rho_used)
+    else:
+        geom = part_geometry(vertices, cg, rho)
     if cg is not None and _cg_outside(geom):
         raise PartError(source, "center_of_mass",
                         f"({cg[0]:g}, {cg[1]:g}) is not strictly inside the convex hull of the vertices")
@@ -348,6 +386,7 @@ def part_from_dict(data: dict, source: str) -> Part:
         goal=goal,
         source=source,
         geometry=geom,
+        holes=holes,
     )
 
 
