@@ -358,7 +358,8 @@ def part_from_dict(data: dict, source: str) -> Part:
             rho_used = float(np.sqrt(lam.rho ** 2 + np.sum((lam.cg - cg) ** 2)))
         else:
             rho_used = rho
-        geom = part_geometry(vertices, lam.cg if cg is None else cg, rho_used)
+        # the part's area is the lamina's: the outline's less its holes
+        geom = replace(part_geometry(vertices, lam.cg if cg is None else cg, rho_used), area=lam.area)
     else:
         geom = part_geometry(vertices, cg, rho)
     if cg is not None and _cg_outside(geom):
