@@ -10,6 +10,7 @@ properties from its cross-section; a box's and a wedge's resting faces."""
 from __future__ import annotations
 
 import json
+import re
 import math
 import struct
 from pathlib import Path
@@ -305,7 +306,7 @@ def test_bad_dxf_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):
     assert main(["part", "import", str(src), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"plancc: error: {src}: ")
-    assert __import__("re").search(pattern, err), err
+    assert re.search(pattern, err), err
     assert not out.exists()
 
 
