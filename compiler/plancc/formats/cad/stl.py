@@ -26,7 +26,7 @@ import numpy as np
 import shapely
 
 from plancc.errors import PartError
-from plancc.formats.cad.contours import fmt_point, read_bytes
+from plancc.formats.cad.contours import read_bytes
 
 
 @dataclass(frozen=True, eq=False)

@@ -130,7 +130,7 @@ def _arc(seg, tol: float) -> list[np.ndarray]:
     return list(pts[1:])
 
 
-def _subpaths(path, tol: float, label: str):
+def _subpaths(path, tol: float):
     """(points, closed) of each subpath of an svgelements Path in part units."""
     import svgelements as se
 
@@ -193,7 +193,7 @@ def read_svg(path, source: str, *, units: str | None, tolerance_mm: float) -> Dr
         label = f'<{tag} id="{el.id}">' if el.id else f"<{tag}> #{count}"
         shape = se.Path(el) * to_part
         shape.reify()
-        for points, closed in _subpaths(shape, tol, label):
+        for points, closed in _subpaths(shape, tol):
             pieces.append(Piece(points, closed, label))
     if not pieces:
         raise PartError(source, "(drawing)", "the drawing is empty: no shape in it")
