@@ -127,12 +127,15 @@ def plan_options(model: str = DEFAULT_MODEL, *, modulo_symmetry: bool = False, s
 
 def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restitution: float | None = None,
                  settle: float | None = None, modulo_symmetry: bool = False, uncertainty=None,
-                 jobs: int | None = None, progress=None, use_cache: bool = True):
+                 jobs: int | None = None, progress=None, use_cache: bool = True,
+                 engine: str | None = None):
     """The planner `plancc compile` uses. With the calibrated model, the
     calibration table comes from the cache or is built (minutes; `progress`
     is called with (openings done, openings known)); `uncertainty` defaults
     to make_uncertainty(mu_max). `planner.calibration_file` names the cached
-    table (None with use_cache=False)."""
+    table (None with use_cache=False). `engine`: the trial engine of the
+    calibration, "native" or "pymunk" (plancc.sim.engine; None: the native
+    one if built, else pymunk); each has its own cache key."""
     from plancc.planning.models import model_named
     from plancc.planning.planner import Planner
 
@@ -140,15 +143,18 @@ def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restit
     opts = plan_options(model, modulo_symmetry=modulo_symmetry, settle=settle)
     if not model_named(opts.model).uses_calibration:
         return Planner(part.geometry, rig, mu_max, e, opts)
-    from plancc.calibration.cache import cache_path, cached_table
+    from plancc.calibration.cache import cache_path, cached_table, engine_of
     from plancc.mechanics.transitions import rest_states
+    from plancc.sim.engine import engine_named
 
     unc = uncertainty if uncertainty is not None else make_uncertainty(mu_max)
     rests = rest_states(part.geometry)
+    simulate = engine_named(engine).simulate
     table, _ = cached_table(part.geometry, rig, rests, unc, jobs=jobs, progress=progress,
-                            use_cache=use_cache)
+                            use_cache=use_cache, simulate=simulate)
     planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)
-    planner.calibration_file = cache_path(part.geometry, rig, rests, unc) if use_cache else None
+    planner.calibration_file = (cache_path(part.geometry, rig, rests, unc, engine_of(simulate))
+                                if use_cache else None)
     return planner
 
 

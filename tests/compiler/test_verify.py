@@ -553,7 +553,7 @@ def fake_backend(monkeypatch, setups):
     real_make_setup = vf.make_setup
     made["fake"] = FakeSim(None)
     monkeypatch.setattr(vf, "make_setup", make_setup)
-    monkeypatch.setattr(cli_verify, "load_backend", lambda: made["fake"])
+    monkeypatch.setattr(cli_verify, "load_backend", lambda engine=None: made["fake"])
     return made
 
 

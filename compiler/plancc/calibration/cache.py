@@ -26,13 +26,16 @@ def cache_dir() -> str:
     return os.path.join(xdg, "plancc")
 
 
-def cache_key(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty) -> str:
-    """Fingerprint of everything the table depends on."""
-    import pymunk
-
+def cache_key(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty, engine: str | None = None) -> str:
+    """Fingerprint of everything the table depends on. `engine`: the engine
+    that simulates the trials (the native engine's `simulate.engine_id`);
+    None: pymunk's, "pymunk <version>"."""
     from plancc.sim.model import MODEL_VERSION
 
-    engine = f"pymunk {pymunk.version}"
+    if engine is None:
+        import pymunk
+
+        engine = f"pymunk {pymunk.version}"
 
     text = json.dumps({
         "format": FORMAT, "part_rig": canonical_description(geom, rig),
@@ -42,8 +45,14 @@ def cache_key(geom, rig: Rig, rests: Iterable[State], unc: Uncertainty) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def cache_path(geom, rig: Rig, rests, unc: Uncertainty) -> str:
-    return os.path.join(cache_dir(), f"calib-{cache_key(geom, rig, sorted(rests), unc)}.json")
+def cache_path(geom, rig: Rig, rests, unc: Uncertainty, engine: str | None = None) -> str:
+    return os.path.join(cache_dir(), f"calib-{cache_key(geom, rig, sorted(rests), unc, engine)}.json")
+
+
+def engine_of(simulate: Callable | None) -> str | None:
+    """The engine of a simulate function, for the cache key: its `engine_id`
+    (the native engine's), else None (pymunk, and the tests' fakes)."""
+    return getattr(simulate, "engine_id", None)
 
 
 def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = None,
@@ -56,7 +65,8 @@ def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = 
     A cache file that cannot be read is rebuilt (and overwritten), never trusted.
     """
     rests = sorted(rests)
-    path = cache_path(geom, rig, rests, unc)
+    engine = engine_of(simulate)
+    path = cache_path(geom, rig, rests, unc, engine)
     if use_cache and os.path.exists(path):
         try:
             with open(path, encoding="utf-8") as f:
@@ -66,7 +76,7 @@ def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = 
     base = None
     if use_cache and unc.slow_omega:
         # the same calibration without the slower speed, if cached, is the first pass of this one
-        base_path = cache_path(geom, rig, rests, replace(unc, slow_omega=0.0))
+        base_path = cache_path(geom, rig, rests, replace(unc, slow_omega=0.0), engine)
         try:
             with open(base_path, encoding="utf-8") as f:
                 base = CalibrationTable.from_json(json.load(f))

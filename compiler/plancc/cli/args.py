@@ -67,3 +67,12 @@ def rate_type(text: str) -> float:
     if not math.isfinite(x) or x <= 0 or x > MAX_RATE:
         raise argparse.ArgumentTypeError(f"rate must be a positive finite number <= {MAX_RATE:g} Hz: {text!r}")
     return x
+
+
+def add_engine_option(p) -> None:
+    """--engine: which engine simulates the trials (docs/simulation.md, "The native trial engine")."""
+    from plancc.sim.engine import ENGINES
+
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help="the trial engine: 'native' (C++ over Chipmunk, the default when it is built) "
+                        "or 'pymunk' (the reference); without the native one, pymunk with a notice")

@@ -8,7 +8,7 @@ import json
 import math
 
 from plancc import api
-from plancc.cli.args import int_type, nonnegative_number, range_type
+from plancc.cli.args import add_engine_option, int_type, nonnegative_number, range_type
 from plancc.cli.output import write_file
 from plancc.cli.progress import calibration_progress
 from plancc.planning.models import MODELS
@@ -39,6 +39,7 @@ def add_calibration_options(c) -> None:
                    help="processes for the calibration (default: one per core)")
     g.add_argument("--no-cache", action="store_true",
                    help="rebuild the calibration even if a cached one fits (and do not store it)")
+    add_engine_option(g)
 
 
 def uncertainty_of(args, mu_max: float):
@@ -90,7 +91,7 @@ def planner_of(args):
                                settle=args.settle, modulo_symmetry=args.modulo_symmetry,
                                uncertainty=unc, jobs=args.jobs,
                                progress=calibration_progress(f"{part.name}: calibrating"),
-                               use_cache=not args.no_cache)
+                               use_cache=not args.no_cache, engine=args.engine)
     return part, planner
 
 

@@ -13,7 +13,7 @@ import json
 import os
 
 from plancc import api
-from plancc.cli.args import degrees_type, int_type, range_type, rate_type
+from plancc.cli.args import add_engine_option, degrees_type, int_type, range_type, rate_type
 from plancc.cli.output import Output, cannot_write
 from plancc.cli.progress import Progress
 from plancc.errors import ArgumentError, MissingComponent, PlanError
@@ -24,11 +24,12 @@ from plancc.verify.report import REPORT_FORMAT, REPORT_VERSION, text_report
 MAX_CALIB_DEG = 45.0
 
 
-def load_backend():
-    """The simulator (plancc.sim); the tests replace it with a fake."""
-    import plancc.sim as sim
+def load_backend(engine: str | None = None):
+    """The simulator: the trial engine `engine` ("native", "pymunk"; None:
+    the native one if built, plancc.sim.engine); the tests replace it with a fake."""
+    from plancc.sim.engine import engine_named
 
-    return sim
+    return engine_named(engine)
 
 
 def load_gif_writer():
@@ -80,7 +81,7 @@ def run_verify(args) -> int:
                             f"{args.part} has {part.geometry.n}: not the part it was made for")
     check_fingerprint(plan, part.geometry, rig, args.plan)
     write_gif = load_gif_writer() if args.gif else None
-    backend = load_backend()
+    backend = load_backend(args.engine)
     geom = part.geometry
     names = geom.edge_names
 
@@ -197,6 +198,7 @@ def add_verify_parser(subparsers):
                    help="worker processes (default: the number of CPUs)")
     p.add_argument("--rate", type=rate_type, default=vf.DEFAULT_RATE_HZ, metavar="HZ",
                    help=f"trajectory samples per second given to the simulator (default {vf.DEFAULT_RATE_HZ:g})")
+    add_engine_option(p)
     p.add_argument("--json", action="store_true", help="print the JSON report (docs/cli.md) instead of text")
     p.add_argument("--gif", metavar="FILE", default=None,
                    help="also write an animation of the first trial (needs plancc.draw)")
