@@ -78,11 +78,13 @@ else()
   target_include_directories(plancc_chipmunk INTERFACE ${CHIPMUNK_INCLUDE_DIR})
   target_link_libraries(plancc_chipmunk INTERFACE ${CHIPMUNK_LIBRARY} m)
   set(CHIPMUNK_TARGET plancc_chipmunk)
+  target_compile_definitions(plancc_chipmunk INTERFACE PLANCC_CATCH_CHIPMUNK_CHECKS)
   set(CHIPMUNK_BUILD "system ${CHIPMUNK_LIBRARY}")
 endif()
 
 pybind11_add_module(_engine MODULE
-  src/module.cpp src/batch.cpp src/trial.cpp src/world.cpp src/placement.cpp src/classify.cpp)
+  src/module.cpp src/batch.cpp src/trial.cpp src/world.cpp src/placement.cpp src/classify.cpp
+  src/messages.cpp)
 target_link_libraries(_engine PRIVATE ${CHIPMUNK_TARGET} Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_definitions(_engine PRIVATE
   PLANCC_ENGINE_VERSION=${PLANCC_ENGINE_VERSION}

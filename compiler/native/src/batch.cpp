@@ -120,13 +120,14 @@ Part parse_part(const json& j) {
   p.rel.col(1) = v.col(1).array() - cg.y();
   p.size = p.rel.rowwise().norm().maxCoeff();
   if (!(p.size > 0.0)) bad("part.hull", "all vertices are at the CG (a degenerate part)");
+  for (int i = 0; i < n; ++i)
+    if ((v.row((i + 1) % n) - v.row(i)).norm() <= 1e-12 * p.size)
+      bad("part.hull", "vertices " + std::to_string(i) + " and " + std::to_string((i + 1) % n) +
+                           " coincide (a degenerate part)");
   double turning = 0.0;
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d d0 = v.row((i + 1) % n) - v.row(i);
     const Eigen::Vector2d d1 = v.row((i + 2) % n) - v.row((i + 1) % n);
-    if (d0.norm() <= 1e-12 * p.size)
-      bad("part.hull", "vertices " + std::to_string(i) + " and " + std::to_string((i + 1) % n) +
-                           " coincide (a degenerate part)");
     const double cross = d0.x() * d1.y() - d0.y() * d1.x();
     if (!(cross > 0.0))
       bad("part.hull", "not strictly convex and counterclockwise at vertex " +

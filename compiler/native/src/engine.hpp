@@ -79,13 +79,14 @@ struct TrialSpec {
 };
 
 struct Outcome {
-  std::string kind;        // rest, fell_off, jammed, moving; "error" when the trial could not start
+  std::string kind;        // rest, fell_off, jammed, moving; "error": the start does not fit;
+                           // "failed": a check inside Chipmunk failed
   int edge = -1;           // the state of a rest
   Palm palm = LEFT;
   double t_end = 0.0;
   long steps = 0;          // physics steps taken
   std::vector<std::array<double, 6>> trace;   // (t, psi_left, psi_right, x, y, theta)
-  std::string error;       // why it could not start (the start pose does not fit)
+  std::string error;       // why ("error", "failed")
 };
 
 struct Batch {

@@ -22,6 +22,13 @@ inline double inward_normal_angle(Palm palm, double psi) {
 
 inline Eigen::Vector2d unit(double a) { return {std::cos(a), std::sin(a)}; }
 
+// A check inside Chipmunk failed (messages.cpp): the trial is lost, the process is not.
+struct ChipmunkError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+extern const bool CATCHES_CHIPMUNK_CHECKS;
+
 // ---- runner.py: step counts (runner.palm_schedule, simulate) ----
 
 long trajectory_steps(const Samples& s, double dt);    // K: the steps of the trajectory

@@ -2,7 +2,7 @@
 // One function does the work, run_batch(batch JSON) -> results JSON; the
 // Python side is plancc.sim.native. Bad input raises ValueError (BadInput
 // derives from std::invalid_argument, which pybind11 maps to it).
-#include "engine.hpp"
+#include "internal.hpp"
 
 #include <chipmunk/chipmunk.h>
 #include <fcntl.h>
@@ -50,6 +50,23 @@ PYBIND11_MODULE(_engine, m) {
   m.attr("CHIPMUNK_VERSION") = cpVersionString;
   // where the Chipmunk library came from and how it was built (docs/simulation.md)
   m.attr("CHIPMUNK_BUILD") = PLANCC_CHIPMUNK_BUILD;
+  // whether a failed check inside Chipmunk is a failed trial rather than an abort (messages.cpp)
+  m.attr("CATCHES_CHIPMUNK_CHECKS") = plancc::CATCHES_CHIPMUNK_CHECKS;
+  m.def(
+      "failed_check_message",
+      []() -> std::string {
+        if (!plancc::CATCHES_CHIPMUNK_CHECKS) return "";
+        cpBody* body = cpBodyNew(1.0, 1.0);
+        std::string what;
+        try {
+          cpBodySetMass(body, -1.0);   // Chipmunk checks this in every build
+        } catch (const plancc::ChipmunkError& e) {
+          what = e.what();
+        }
+        cpBodyFree(body);
+        return what;
+      },
+      "The message of a check that fails inside Chipmunk, caught (a self-test; empty if not caught).");
   m.def(
       "run_batch",
       [](const std::string& text) {

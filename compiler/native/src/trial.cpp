@@ -6,6 +6,7 @@
 #include "internal.hpp"
 
 #include <cmath>
+#include <memory>
 
 namespace plancc {
 
@@ -56,25 +57,15 @@ long settle_steps(double settle_time, double dt) {
   return static_cast<long>(std::ceil(settle_time / dt - 1e-9));
 }
 
-Outcome run_trial(const Batch& b, const TrialSpec& trial) {
+namespace {
+
+// The trial from its start pose on (simulate's loop).
+void run_loop(const Batch& b, const TrialSpec& trial, World& world, Schedule& schedule,
+              std::array<double, 2> cur, std::array<double, 2> nxt, long n_traj, const Pose& pose,
+              Outcome& out) {
   const Model& m = b.model;
   const Physics& ph = trial.physics;
   const double dt = ph.dt;
-  const long n_traj = trajectory_steps(b.samples, dt);
-  Schedule schedule(b.samples, ph);
-  std::array<double, 2> cur = schedule.at(0);
-  std::array<double, 2> nxt = n_traj ? schedule.at(1) : cur;
-
-  Outcome out;
-  Pose pose;
-  try {
-    pose = start_pose(m, b.part, b.rig, trial.start, cur[0], cur[1], ph.start_pos);
-  } catch (const NoFit& e) {
-    out.kind = "error";
-    out.error = e.what();
-    return out;
-  }
-  World world(m, b.part, b.rig, ph);
   cpBody* body = world.part;
   // The part starts moving with its palm (it rests on it).
   const double w0 = n_traj ? (nxt[trial.start.palm] - cur[trial.start.palm]) / dt : 0.0;
@@ -153,6 +144,37 @@ Outcome run_trial(const Batch& b, const TrialSpec& trial) {
   out.t_end = t0 + static_cast<double>(k) * dt;
   out.steps = k;
   if (b.record && out.trace.back()[0] < out.t_end - 0.5 * dt) out.trace.push_back(row(out.t_end));
+}
+
+}  // namespace
+
+Outcome run_trial(const Batch& b, const TrialSpec& trial) {
+  const Physics& ph = trial.physics;
+  const long n_traj = trajectory_steps(b.samples, ph.dt);
+  Schedule schedule(b.samples, ph);
+  const std::array<double, 2> cur = schedule.at(0);
+  const std::array<double, 2> nxt = n_traj ? schedule.at(1) : cur;
+  Outcome out;
+  Pose pose;
+  try {
+    pose = start_pose(b.model, b.part, b.rig, trial.start, cur[0], cur[1], ph.start_pos);
+  } catch (const NoFit& e) {
+    out.kind = "error";
+    out.error = e.what();
+    return out;
+  }
+  std::unique_ptr<World> world;
+  try {
+    world = std::make_unique<World>(b.model, b.part, b.rig, ph);
+    run_loop(b, trial, *world, schedule, cur, nxt, n_traj, pose, out);
+  } catch (const ChipmunkError& e) {
+    // after a failed check Chipmunk's state is unknown (the space may be
+    // locked): the space is left as it is, not freed
+    (void)world.release();
+    out = Outcome{};
+    out.kind = "failed";
+    out.error = e.what();
+  }
   return out;
 }
 

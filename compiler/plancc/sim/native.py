@@ -62,6 +62,17 @@ def build_info() -> str | None:
     return None if _engine is None else str(_engine.CHIPMUNK_BUILD)
 
 
+def catches_chipmunk_checks() -> bool:
+    """Whether a check that fails inside Chipmunk (Debian's build keeps its
+    debug checks, which abort) is a failed trial, a RuntimeError, instead."""
+    return _engine is not None and bool(_engine.CATCHES_CHIPMUNK_CHECKS)
+
+
+def failed_check_message() -> str:
+    """A self-test: the message of a check made to fail inside Chipmunk, caught."""
+    return "" if _engine is None else str(_engine.failed_check_message())
+
+
 def model_constants() -> dict:
     """The constants of the simulated rig, from the modules that define them."""
     s = classify.AT_REST
@@ -131,9 +142,11 @@ def batch_text(geom: PartGeometry, rig: Rig, samples, trials: Sequence[tuple[Sta
     return head[:-1] + ", " + _ENCODED.get(geom, rig, samples) + "}"
 
 
-def _outcome(r: dict) -> Outcome | ValueError:
+def _outcome(r: dict) -> Outcome | ValueError | RuntimeError:
     if r["kind"] == "error":
         return ValueError(r["error"])
+    if r["kind"] == "failed":   # a check inside Chipmunk failed: the trial is lost, not the process
+        return RuntimeError(f"plancc native engine: {r['error']}")
     st = r["state"]
     trace = np.asarray(r["trace"], dtype=float) if "trace" in r else None
     return Outcome(r["kind"], State(int(st["edge"]), st["palm"]) if st else None, float(r["t_end"]), trace)
@@ -147,10 +160,11 @@ def run_batch(text: str) -> list[dict]:
 
 
 def simulate_batch(geom: PartGeometry, rig: Rig, samples, trials: Sequence[tuple[State, Physics]], *,
-                   record: bool = False, record_every: float = 0.02) -> list[Outcome | ValueError]:
+                   record: bool = False, record_every: float = 0.02) -> list[Outcome | Exception]:
     """Trials (start, physics) on the same part, rig and samples, in one call:
-    an Outcome for each, or a ValueError (not raised) where the start pose
-    does not fit. A bad batch raises ValueError before any trial runs."""
+    an Outcome for each, or (not raised) a ValueError where the start pose
+    does not fit, a RuntimeError where a check inside Chipmunk failed. A bad
+    batch raises ValueError before any trial runs."""
     return [_outcome(r) for r in run_batch(batch_text(geom, rig, samples, trials, record, record_every))]
 
 
@@ -158,7 +172,7 @@ def simulate(geom: PartGeometry, rig: Rig, samples, start: State, physics: Physi
              record: bool = False, record_every: float = 0.02) -> Outcome:
     """plancc.sim.runner.simulate on the native engine (same arguments, same Outcome)."""
     out = simulate_batch(geom, rig, samples, [(start, physics)], record=record, record_every=record_every)[0]
-    if isinstance(out, ValueError):
+    if isinstance(out, Exception):
         raise out
     return out
 
