@@ -160,13 +160,19 @@ Samples parse_samples(const json& rows) {
   s.t.reserve(rows.size());
   s.psi_left.reserve(rows.size());
   s.psi_right.reserve(rows.size());
+  auto row_name = [](size_t i) { return "samples[" + std::to_string(i) + "]"; };
   for (size_t i = 0; i < rows.size(); ++i) {
     const json& r = rows[i];
-    const std::string w = "samples[" + std::to_string(i) + "]";
-    if (!r.is_array() || r.size() < 5) bad(w, "must be a row (t, phi, beta, psi_left, psi_right)");
-    for (size_t c = 0; c < r.size(); ++c) number(r[c], w + "[" + std::to_string(c) + "]", -BIG, BIG);
+    if (!r.is_array() || r.size() < 5) bad(row_name(i), "must be a row (t, phi, beta, psi_left, psi_right)");
+    for (size_t c = 0; c < r.size(); ++c) {
+      if (r[c].is_number()) {   // the usual case, without building the field's name
+        const double x = r[c].get<double>();
+        if (std::isfinite(x) && std::abs(x) <= BIG) continue;
+      }
+      number(r[c], row_name(i) + "[" + std::to_string(c) + "]", -BIG, BIG);   // says what is wrong
+    }
     const double t = r[0].get<double>();
-    if (i > 0 && t < s.t.back()) bad(w, "time goes back");
+    if (i > 0 && t < s.t.back()) bad(row_name(i), "time goes back");
     s.t.push_back(t);
     s.psi_left.push_back(r[3].get<double>());
     s.psi_right.push_back(r[4].get<double>());
