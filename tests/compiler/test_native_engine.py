@@ -320,3 +320,23 @@ def test_the_model_constants_are_the_python_modules():
     assert m["palm_thickness"] == world.PALM_THICKNESS and m["slop_rel"] == world.SLOP_REL
     assert m["clearance_rel"] == placement.CLEARANCE_REL and m["load_share"] == classify.LOAD_SHARE
     assert (m["rest_v"], m["flat_angle"]) == (classify.AT_REST.rest_v, classify.AT_REST.flat_angle)
+
+
+@needs_native
+def test_a_calibration_cell_in_one_batch_counts_as_one_call_per_trial(house):
+    """plancc.calibration.trials.run_cell hands an engine with `simulate.batch`
+    the cell's trials at once: the same counts as one call per trial."""
+    from plancc.api import make_uncertainty
+    from plancc.calibration.trials import CellContext, run_cell
+
+    geom, rig = house
+    unc = replace(make_uncertainty(0.2), trials=6)
+
+    def per_trial(*a, **k):
+        return native.simulate(*a, **k)
+
+    task = (State(0, LEFT), "cw", 3, math.radians(70.0), False)
+    assert native.simulate.batch is native.simulate_batch
+    got = run_cell(CellContext(geom, rig, unc, native.simulate), task)
+    ref = run_cell(CellContext(geom, rig, unc, per_trial), task)
+    assert got == ref and sum(got[-1].values()) == 6

@@ -116,10 +116,21 @@ def run_cell(context: CellContext, task) -> tuple:
     state, direction, j, phi, slow = task
     geom, rig, unc, simulate = context
     rows = sample(trial_plan(phi, state, unc, rig, slow), SAMPLE_RATE_HZ)
+    physics = trial_physics(unc, state, direction, j, slow)
+    # an engine that runs a batch in one call (the native one: simulate.batch)
+    # gets the cell's trials at once; its results come as outcomes or exceptions
+    batch = getattr(simulate, "batch", None)
+    outs = batch(geom, rig, rows, [(state, p) for p in physics]) if batch is not None else None
     counts: dict[str, int] = {}
-    for phys in trial_physics(unc, state, direction, j, slow):
+    for i, phys in enumerate(physics):
         try:
-            k = outcome_key(simulate(geom, rig, rows, state, phys))
+            if outs is None:
+                o = simulate(geom, rig, rows, state, phys)
+            elif isinstance(outs[i], Exception):
+                raise outs[i]
+            else:
+                o = outs[i]
+            k = outcome_key(o)
         except ValueError:  # the start pose does not fit on the palm (plancc.sim.placement)
             k = "no_fit"
         counts[k] = counts.get(k, 0) + 1

@@ -179,3 +179,5 @@ def simulate(geom: PartGeometry, rig: Rig, samples, start: State, physics: Physi
 
 # the calibration cache tells tables of this engine from pymunk's by it
 simulate.engine_id = engine_id()
+# the calibration runs a cell's trials in one call with it (plancc.calibration.trials.run_cell)
+simulate.batch = simulate_batch
