@@ -99,9 +99,9 @@ struct Batch {
   std::vector<TrialSpec> trials;
 };
 
-// One trial (plancc.sim.runner.simulate). Throws BadInput only for inputs
-// the batch check lets through by mistake; a start that does not fit is an
-// Outcome of kind "error".
+// One trial (plancc.sim.runner.simulate) of a checked batch (parse_batch).
+// A start that does not fit is an Outcome of kind "error", a failed check
+// inside Chipmunk one of kind "failed".
 Outcome run_trial(const Batch& batch, const TrialSpec& trial);
 
 // The JSON interchange (batch.cpp): parse and check a batch, run it, and the results as JSON.
