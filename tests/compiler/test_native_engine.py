@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
@@ -340,3 +341,43 @@ def test_a_calibration_cell_in_one_batch_counts_as_one_call_per_trial(house):
     got = run_cell(CellContext(geom, rig, unc, native.simulate), task)
     ref = run_cell(CellContext(geom, rig, unc, per_trial), task)
     assert got == ref and sum(got[-1].values()) == 6
+
+
+@needs_native
+def test_mutated_batches_run_or_raise_never_crash(house):
+    """300 batches with one field replaced by an odd JSON value: each runs,
+    or raises ValueError (bad input) or RuntimeError (a failed Chipmunk
+    check); a crash would end this test process."""
+    geom, rig = house
+    base = json.loads(native.batch_text(geom, rig, level(LEFT, 0.1),
+                                        [(State(0, LEFT), Physics(0.2, 0.1, settle_time=0.2))], record=True))
+    leaves = []
+
+    def walk(node, path):
+        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+        for k, v in items:
+            if isinstance(v, (dict, list)) and not (k == "samples" and len(path) == 0):
+                walk(v, path + [k])
+            leaves.append(path + [k])
+
+    walk(base, [])
+    odd = [None, "x", "NaN", -1, 0, 1, 3, 0.5, -0.5, 1e6, -1e6, 1e-300, 1e308, -1e308, True, [], {}, [1.0, 2.0],
+           [[0.0, 0.0, 0.0, 0.0, 0.0]]]
+    rng = np.random.default_rng(15)
+    seen = Counter()
+    for _ in range(300):
+        doc = json.loads(json.dumps(base))
+        path = leaves[rng.integers(len(leaves))]
+        node = doc
+        for k in path[:-1]:
+            node = node[k]
+        node[path[-1]] = odd[rng.integers(len(odd))]
+        try:
+            native.run_batch(json.dumps(doc))
+            seen["ran"] += 1
+        except ValueError as e:
+            assert "\n" not in str(e)
+            seen["ValueError"] += 1
+        except RuntimeError:
+            seen["RuntimeError"] += 1
+    assert seen["ValueError"] > 100 and seen["ran"] > 10
