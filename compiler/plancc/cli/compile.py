@@ -8,7 +8,7 @@ import json
 import math
 
 from plancc import api
-from plancc.cli.args import int_type, nonnegative_number, range_type
+from plancc.cli.args import add_engine_option, int_type, nonnegative_number, range_type
 from plancc.cli.output import write_file
 from plancc.cli.progress import calibration_progress
 from plancc.errors import ArgumentError
@@ -43,6 +43,7 @@ def add_calibration_options(c) -> None:
                         "\"On a cluster\"; default: --jobs local processes)")
     g.add_argument("--no-cache", action="store_true",
                    help="rebuild the calibration even if a cached one fits (and do not store it)")
+    add_engine_option(g)
 
 
 def uncertainty_of(args, mu_max: float):
@@ -103,7 +104,7 @@ def planner_of(args):
                                settle=args.settle, modulo_symmetry=not args.exact_orientation,
                                uncertainty=unc, jobs=args.jobs,
                                progress=calibration_progress(f"{part.name}: calibrating", enabled=not args.quiet),
-                               use_cache=not args.no_cache, scheduler=args.scheduler)
+                               use_cache=not args.no_cache, scheduler=args.scheduler, engine=args.engine)
     return part, planner
 
 
