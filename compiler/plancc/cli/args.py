@@ -58,12 +58,24 @@ def degrees_type(hi: float):
     return parse
 
 
-def rate_type(text: str) -> float:
-    """argparse type: samples per second, 0 < rate <= MAX_RATE."""
+def _number(text: str) -> float:
     try:
-        x = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def positive_number(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    x = _number(text)
+    if not math.isfinite(x) or x <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
+    return x
+
+
+def rate_type(text: str) -> float:
+    """argparse type: samples per second, 0 < rate <= MAX_RATE."""
+    x = _number(text)
     if not math.isfinite(x) or x <= 0 or x > MAX_RATE:
         raise argparse.ArgumentTypeError(f"rate must be a positive finite number <= {MAX_RATE:g} Hz: {text!r}")
     return x

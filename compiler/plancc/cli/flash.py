@@ -3,30 +3,8 @@
 
 from __future__ import annotations
 
-import argparse
-import math
-
+from plancc.cli.args import int_type, positive_number
 from plancc.cli.progress import Progress
-
-
-def _positive(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(x) or x <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
-    return x
-
-
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if n < 0 or n > 100:
-        raise argparse.ArgumentTypeError(f"must be 0 ... 100: {text!r}")
-    return n
 
 
 def _cmd_flash(args) -> int:
@@ -58,9 +36,9 @@ def add_flash_parser(subparsers):
     p.add_argument("--port", required=True, metavar="PORT",
                    help="serial port, e.g. /dev/ttyACM0 (or the pty the host build prints)")
     p.add_argument("--baud", type=int, default=115200, help="baud rate (default 115200)")
-    p.add_argument("--timeout", type=_positive, default=1.0, metavar="S",
+    p.add_argument("--timeout", type=positive_number, default=1.0, metavar="S",
                    help="seconds to wait for each frame's acknowledgement (default 1)")
-    p.add_argument("--retries", type=_count, default=10, metavar="N",
+    p.add_argument("--retries", type=int_type(0, 100, "--retries"), default=10, metavar="N",
                    help="retransmissions per frame before giving up (default 10)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=_cmd_flash)
