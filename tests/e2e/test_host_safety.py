@@ -38,17 +38,7 @@ def wait_for(pred, timeout=10.0, what="condition"):
 
 
 def read_until(c: Console, prefix: str, timeout=5.0) -> list[str]:
-    """Lines up to and including the first that starts with prefix."""
-    out = []
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        ln = c.read_line(max(0.05, deadline - time.monotonic()))
-        if ln is None:
-            break
-        out.append(ln)
-        if ln.startswith(prefix):
-            return out
-    raise AssertionError(f"no line starting {prefix!r} within {timeout} s; got {out}")
+    return c.read_until(prefix, timeout)
 
 
 # ------------------------------------------------------------ the banner

@@ -25,16 +25,7 @@ from uno_support import F_CPU, PIN_FAULT, PIN_LEFT, PIN_READY, PIN_RIGHT, UnoDev
 
 
 def read_until(c: Console, prefix: str, timeout=10.0) -> list[str]:
-    out = []
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        ln = c.read_line(max(0.05, deadline - time.monotonic()))
-        if ln is None:
-            break
-        out.append(ln)
-        if ln.startswith(prefix):
-            return out
-    raise AssertionError(f"no line starting {prefix!r} within {timeout} s; got {out}")
+    return c.read_until(prefix, timeout)
 
 
 @pytest.fixture

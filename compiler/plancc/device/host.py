@@ -123,6 +123,19 @@ class Console:
             if r == "ok" or r.startswith("error:"):
                 return out
 
+    def read_until(self, prefix: str, timeout=5.0) -> list[str]:
+        """Every line read up to and including the first that starts with prefix."""
+        out = []
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            ln = self.read_line(max(0.05, deadline - time.monotonic()))
+            if ln is None:
+                break
+            out.append(ln)
+            if ln.startswith(prefix):
+                return out
+        raise AssertionError(f"no line starting {prefix!r} within {timeout} s; got {out}")
+
     def wait_message(self, prefix: str, timeout=60.0) -> str:
         for i, m in enumerate(self.messages):
             if m.startswith(prefix):
