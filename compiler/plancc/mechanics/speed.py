@@ -14,6 +14,7 @@ smaller bound, capped by the rig's top speed.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -94,6 +95,7 @@ def hinge_transfer_speed(speed_in: float, phi: float, e: float) -> float:
     return max(speed_in * -math.cos(phi), 0.0)
 
 
+@functools.lru_cache(maxsize=4096)   # pure; the planner asks the same tilts for many goals
 def point_mass_tilt(phi: float, omega: float, q0: float, mu: float, e: float, g: float,
                     wait: float = 1.0, dt: float = 1e-4) -> SlideResult:
     """Integrate eq. 6.23 for a point mass through a full tilt (thesis §6.2.2).

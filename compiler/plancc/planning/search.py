@@ -63,6 +63,8 @@ OpeningChooser = Callable[[float, float, bool], "tuple[float, float] | None"]
 # narrow, for the search's second criterion (SetSearch.search)
 NARROW_DEG = (1.0, 2.0, 4.0, 8.0)
 
+_UNSEEN = object()
+
 
 def middle_opening(lo: float, hi: float, lo_is_breakpoint: bool) -> tuple[float, float]:
     """The thesis' choice: the middle of the interval, margin = half its width."""
@@ -103,6 +105,8 @@ class SetSearch:
                 rows.append((m.phi_lo, m.phi_hi, act))
             self.by_dir[(d, omega)] = rows
         self.palm_mask = {p: self.mask(s for s in self.states if s.palm == p) for p in (LEFT, RIGHT)}
+        # per key, the Window of each run (j, k) of its intervals, once chosen (runs)
+        self._windows: dict[tuple, dict] = {}
 
     def mask(self, states) -> int:
         m = 0
@@ -124,8 +128,8 @@ class SetSearch:
     def runs(self, target: int, key: tuple):
         """(pred mask, Window) for every run of consecutive intervals (of one
         direction and speed) whose common predecessor set is non-empty."""
-        direction, omega = key
         rows = self.by_dir[key]
+        windows = self._windows.setdefault(key, {})
         preds = [self._pred(act, target) for _, _, act in rows]
         for j in range(len(rows)):
             cur = preds[j]
@@ -135,15 +139,27 @@ class SetSearch:
                 cur &= preds[k]
                 if not cur:
                     break
-                lo, hi = rows[j][0], rows[k][1]
-                got = self.choose(lo, hi, lo - self.rig_phi_lo > 1e-9)
-                if got is None:
-                    continue
-                phi, margin = got
-                # never exactly on an inner interval end (a breakpoint of some state)
-                if any(abs(phi - rows[i][1]) < 1e-9 for i in range(j, k)):
-                    phi += 1e-6
-                yield cur, Window(direction, lo, hi, phi, margin, omega)
+                w = windows.get((j, k), _UNSEEN)
+                if w is _UNSEEN:
+                    w = windows[(j, k)] = self._window(key, j, k)
+                if w is not None:
+                    yield cur, w
+
+    def _window(self, key: tuple, j: int, k: int) -> Window | None:
+        """The Window of the run of intervals j..k of `key`, or None when the
+        chooser finds no opening in it (the same for every target, so
+        `runs` keeps it)."""
+        direction, omega = key
+        rows = self.by_dir[key]
+        lo, hi = rows[j][0], rows[k][1]
+        got = self.choose(lo, hi, lo - self.rig_phi_lo > 1e-9)
+        if got is None:
+            return None
+        phi, margin = got
+        # never exactly on an inner interval end (a breakpoint of some state)
+        if any(abs(phi - rows[i][1]) < 1e-9 for i in range(j, k)):
+            phi += 1e-6
+        return Window(direction, lo, hi, phi, margin, omega)
 
     def search(self, start: frozenset, goal: frozenset, max_motions: int | None = None) -> list[Step] | None:
         """The most robust plan taking every state of `start` into `goal`.
@@ -213,13 +229,16 @@ class SetSearch:
         # entries: (label, tie, node mask or -1 for START, back pointer)
         heap = [(label0, next(tie), goal_m, None)]
         popped: list[int] = []
+        seen: set[int] = set()    # popped and every node found dominated (a fast path)
         while heap:
             label, _, node, back = heapq.heappop(heap)
             if node == -1:
                 return label, back
-            if any(node & ~q == 0 for q in popped):
+            if node in seen or any(node & ~q == 0 for q in popped):
+                seen.add(node)
                 continue  # a superset was reached with a label at least as good
             popped.append(node)
+            seen.add(node)
             for key in self.by_dir:
                 d = key[0]
                 first_ok = start_m & ~(self.palm_mask[start_palm(d)] | (node & ~self.palm_mask[start_palm(d)]))
