@@ -513,7 +513,7 @@ def test_the_fake_gets_the_plans_trajectory_and_the_drawn_physics(setups):
         assert np.array_equal(samples, ref) and start == plan.start
         assert (phys.mu, phys.restitution, phys.calib_error, phys.start_pos, phys.seed) == \
                (p.mu, p.restitution, p.calib_error, p.start_pos, p.seed)
-        assert (phys.dt, phys.iterations, phys.settle_time) == (1e-3, 40, 3.0)
+        assert (phys.dt, phys.iterations, phys.settle_time) == (1e-3, 10, 3.0)
 
 
 def test_first_divergence():

@@ -2,9 +2,11 @@
 """Benchmark of the trial engines side by side (docs/performance.md, "Trial
 engines"): trials per second on one core, native (plancc.sim.native) and
 pymunk (plancc.sim.runner), in one run, rounds interleaved, best of
---repeat; with --compile also a cold calibrated compile of the house
-(`plancc compile parts/house.json --all-goals`, empty PLANCC_CACHE_DIR) with
-each engine.
+--repeat; with --compile also calibrated compiles (`plancc compile PART
+--all-goals --engine E`) of each of --parts (default the house) with each of
+--engines: cold (an empty PLANCC_CACHE_DIR; wall time and the CPU time of
+plancc and its workers) and then warm (the same command again, with the
+table the cold one cached).
 
 Trials: those of tools/bench/sim_bench.py (the house from each of its 5
 edges on the left palm, clockwise tilts at 40, 60, 80, 100, 120 degrees,
@@ -14,7 +16,8 @@ calibration's own trials, plancc.calibration.trials) for each of the 10 rest
 states at 90 degrees. Times are CPU time of this process (the machine is
 shared; wall time is printed beside it).
 
-    .venv/bin/python tools/bench/engine_bench.py [--repeat 3] [--compile]
+    .venv/bin/python tools/bench/engine_bench.py [--repeat 3] [--no-trials]
+        [--compile [--parts PART.json ...] [--engines native,pymunk]]
 """
 
 from __future__ import annotations
@@ -94,36 +97,58 @@ def bench(geom, rig, repeat):
                   f"| {ref / cpu:.2f}x |")
 
 
-def cold_compile(engine: str) -> tuple[float, str]:
+def timed(argv, env) -> tuple[float, float, str]:
+    """(wall s, CPU s of the command and its workers, first line of stdout)."""
+    import resource
+
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run(argv, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode:
+        raise SystemExit(f"{' '.join(argv[2:])} failed: {p.stderr.strip()}")
+    cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+    return wall, cpu, p.stdout.splitlines()[0]
+
+
+def compile_times(part: Path, engine: str) -> tuple[float, float, float, str]:
+    """(cold wall, cold CPU, warm wall, result) of `plancc compile PART
+    --all-goals --engine E`: cold with an empty PLANCC_CACHE_DIR, warm again
+    with the table it left there."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, PLANCC_CACHE_DIR=cache)
-        t0 = time.perf_counter()
-        p = subprocess.run([sys.executable, "-m", "plancc", "compile", str(ROOT / "parts/house.json"),
-                            "--all-goals", "--engine", engine], env=env, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-    if p.returncode:
-        raise SystemExit(f"plancc compile --engine {engine} failed: {p.stderr.strip()}")
-    return wall, p.stdout.splitlines()[0]
+        argv = [sys.executable, "-m", "plancc", "compile", str(part), "--all-goals", "--engine", engine]
+        wall, cpu, line = timed(argv, env)
+        warm, _, _ = timed(argv, env)
+    return wall, cpu, warm, line
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--compile", action="store_true", help="also time a cold calibrated compile of the house")
+    ap.add_argument("--compile", action="store_true",
+                    help="also time cold and warm calibrated compiles (of --parts, default the house)")
+    ap.add_argument("--parts", nargs="*", type=Path, default=None, metavar="PART.json")
+    ap.add_argument("--engines", default="native,pymunk", help="the engines of --compile (default native,pymunk)")
+    ap.add_argument("--no-trials", action="store_true", help="skip the trials-per-second tables")
     args = ap.parse_args()
     if not native.available():
         raise SystemExit(f"the native engine is not built ({native.MISSING}): run tools/setup.sh")
     part, rig = load_part_and_rig(ROOT / "parts/house.json")
     print(f"native engine: {native.engine_id()}, Chipmunk {native.build_info()}; CPU count {os.cpu_count()}")
-    bench(part.geometry, rig, args.repeat)
+    if not args.no_trials:
+        bench(part.geometry, rig, args.repeat)
     if args.compile:
-        print("\ncold calibrated compile of the house (--all-goals, empty PLANCC_CACHE_DIR, default --jobs):")
-        print("| engine | wall s | result |")
-        print("|---|---|---|")
-        for engine in ("native", "pymunk"):
-            wall, line = cold_compile(engine)
-            print(f"| {engine} | {wall:.0f} | {line} |")
-
+        print("\ncalibrated compiles (--all-goals, default --jobs; cold: empty PLANCC_CACHE_DIR, "
+              "warm: again with its table):")
+        print("| part | engine | cold wall s | cold CPU s | warm wall s | result |")
+        print("|---|---|---|---|---|---|")
+        for part in args.parts or [ROOT / "parts/house.json"]:
+            for engine in args.engines.split(","):
+                wall, cpu, warm, line = compile_times(Path(part), engine)
+                print(f"| {Path(part).stem} | {engine} | {wall:.0f} | {cpu:.0f} | {warm:.1f} | {line} |",
+                      flush=True)
 
 if __name__ == "__main__":
     main()

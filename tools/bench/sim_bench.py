@@ -6,7 +6,7 @@ per wall second).
 Trials: the house (parts/house.json) on the thesis rig, from each of its 5
 edges on the left palm, clockwise tilts at openings 40, 60, 80, 100, 120
 degrees, 0.5 rad/s, accel 1 rad/s^2, 0.5 s dwell, up to 3 s settle
-(Physics defaults: dt 1 ms, 40 iterations), mu 0.2, e 0.1, start_pos 0.5.
+(Physics defaults: dt 1 ms, 10 iterations), mu 0.2, e 0.1, start_pos 0.5.
 A trial stops once the part has been at rest for 0.2 s after the
 trajectory, or as soon as it falls off.
 

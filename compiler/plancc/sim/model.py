@@ -11,7 +11,7 @@ from plancc.model.states import State
 
 # Part of every calibration cache key: raise it when a change of the model
 # changes what a trial does, so that no cached table of the old model is used.
-MODEL_VERSION = 0
+MODEL_VERSION = 1   # 1: 10 solver iterations (docs/simulation.md, "Solver iterations"); 0: 40
 
 OUTCOME_KINDS = ("rest", "fell_off", "jammed", "moving")
 
@@ -37,7 +37,7 @@ class Physics:
     calib_error: tuple[float, float] = (0.0, 0.0)
     start_pos: float = 0.5
     dt: float = 1e-3
-    iterations: int = 40
+    iterations: int = 10
     settle_time: float = 3.0
     seed: int = 0
 

@@ -144,7 +144,7 @@ class PhysicsSettings:
     """The Physics fields verify does not draw (plancc.sim defaults)."""
 
     dt: float = 1e-3
-    iterations: int = 40
+    iterations: int = 10
     settle_time: float = 3.0
 
 
