@@ -183,11 +183,22 @@ Samples parse_samples(const json& rows) {
 TrialSpec parse_trial(const json& j, const std::string& w, const Part& part, const Samples& s) {
   TrialSpec tr;
   const json& st = field(j, "start", w);
-  tr.start.edge = static_cast<int>(integer(st, "edge", w + ".start", 0, part.n() - 1));
-  const json& palm = field(st, "palm", w + ".start");
-  if (palm == "left") tr.start.palm = LEFT;
-  else if (palm == "right") tr.start.palm = RIGHT;
-  else bad(w + ".start.palm", "must be \"left\" or \"right\"");
+  if (st.is_object() && st.contains("pose")) {
+    const json& pose = st["pose"];
+    if (!pose.is_array() || pose.size() != 3) bad(w + ".start.pose", "must be [x, y, theta]");
+    tr.start.has_pose = true;
+    tr.start.x = number(pose[0], w + ".start.pose[0]", -BIG, BIG);
+    tr.start.y = number(pose[1], w + ".start.pose[1]", -BIG, BIG);
+    tr.start.theta = number(pose[2], w + ".start.pose[2]", -BIG, BIG);
+    tr.start.edge = 0;
+    tr.start.palm = LEFT;
+  } else {
+    tr.start.edge = static_cast<int>(integer(st, "edge", w + ".start", 0, part.n() - 1));
+    const json& palm = field(st, "palm", w + ".start");
+    if (palm == "left") tr.start.palm = LEFT;
+    else if (palm == "right") tr.start.palm = RIGHT;
+    else bad(w + ".start.palm", "must be \"left\" or \"right\"");
+  }
   Physics& ph = tr.physics;
   ph.mu = number(j, "mu", w, 0.0, 1e3);
   ph.restitution = number(j, "restitution", w, 0.0, 1.0);

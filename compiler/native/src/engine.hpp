@@ -66,6 +66,10 @@ struct Physics {
 struct Start {
   int edge;
   Palm palm;
+  // a drop (plancc.sim.model.Drop): the part starts at this pose, at rest,
+  // not flat on a palm; edge and palm are then unused
+  bool has_pose = false;
+  double x = 0.0, y = 0.0, theta = 0.0;
 };
 
 // The commanded trajectory: time and both palm angles of every sample row.

@@ -67,8 +67,8 @@ void run_loop(const Batch& b, const TrialSpec& trial, World& world, Schedule& sc
   const Physics& ph = trial.physics;
   const double dt = ph.dt;
   cpBody* body = world.part;
-  // The part starts moving with its palm (it rests on it).
-  const double w0 = n_traj ? (nxt[trial.start.palm] - cur[trial.start.palm]) / dt : 0.0;
+  // The part starts moving with its palm (it rests on it); a drop starts at rest.
+  const double w0 = trial.start.has_pose || !n_traj ? 0.0 : (nxt[trial.start.palm] - cur[trial.start.palm]) / dt;
   cpBodySetPosition(body, cpv(pose.x, pose.y));
   cpBodySetAngle(body, pose.theta);
   cpBodySetVelocity(body, cpv(-w0 * pose.y, w0 * pose.x));
@@ -157,7 +157,8 @@ Outcome run_trial(const Batch& b, const TrialSpec& trial) {
   Outcome out;
   Pose pose;
   try {
-    pose = start_pose(b.model, b.part, b.rig, trial.start, cur[0], cur[1], ph.start_pos);
+    pose = trial.start.has_pose ? Pose{trial.start.x, trial.start.y, trial.start.theta}
+                                : start_pose(b.model, b.part, b.rig, trial.start, cur[0], cur[1], ph.start_pos);
   } catch (const NoFit& e) {
     out.kind = "error";
     out.error = e.what();

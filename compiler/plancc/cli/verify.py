@@ -68,6 +68,21 @@ def _write_animation(write_gif, part, rig, trace, path, title):
     write_gif(part.geometry, rig, rows, path, **extra)
 
 
+CERTIFY_TRIALS = 1000   # plancc.verify.certify.MAX_TRIALS
+
+
+def check_start_mode(args, plan, names) -> str:
+    """--starts, checked against the plan and --certify / --calib-sweep."""
+    mode = args.starts
+    if mode != "rests" and plan.start is not None:
+        raise ArgumentError("plancc", "--starts", f"drops into the loading V are the start of a homing "
+                            f"plan; this plan starts from {plan.start.label(names)}: use --starts rests")
+    if args.certify and args.calib_sweep:
+        raise ArgumentError("plancc", "--certify", "certifies at the declared servo error; "
+                            "leave out --calib-sweep (or run it apart)")
+    return mode
+
+
 def run_verify(args) -> int:
     from plancc.plan.replay import check_fingerprint, plan_analysis, propagate, start_set
 
@@ -108,16 +123,28 @@ def run_verify(args) -> int:
     goal_set, goal_src = vf.goal_set_of(plan, geom, final, args.modulo_symmetry)
     setup = vf.make_setup(plan, geom, rig, args.rate, goal_set, analysis=analysis)
 
+    start_mode = check_start_mode(args, plan, names)
+    if args.trials is None:
+        args.trials = CERTIFY_TRIALS if args.certify else vf.DEFAULT_TRIALS
     u = vf.draw_uniforms(args.seed, args.trials)
+    drops = vf.draw_drop_uniforms(args.seed, args.trials) if start_mode != "rests" else None
     rows = [(m, "sign") for m in vf.SWEEP_DEG] if args.calib_sweep else [(calib, "uniform")]
     progress = Progress(args.trials * len(rows), enabled=not args.quiet)
     runs = []
     first_trace = None
+    certificate = None
     for m, mode in rows:
-        params = vf.trial_params(u, starts, mu, e, m, mode)
-        results = vf.run_trials(setup, params, backend, jobs, progress,
-                                keep_first_trace=write_gif is not None and first_trace is None,
-                                scheduler=args.scheduler)
+        if args.certify:
+            from plancc.verify.certify import certify
+
+            certificate, params, results = certify(
+                setup, starts, mu, e, m, backend, seed=args.seed, jobs=jobs, progress=progress,
+                scheduler=args.scheduler, max_trials=args.trials, start_mode=start_mode)
+        else:
+            params = vf.trial_params(u, starts, mu, e, m, mode, drops=drops, start_mode=start_mode)
+            results = vf.run_trials(setup, params, backend, jobs, progress,
+                                    keep_first_trace=write_gif is not None and first_trace is None,
+                                    scheduler=args.scheduler)
         progress.next_run(len(results))
         if write_gif is not None and first_trace is None:
             first_trace = results[0].trace
@@ -145,12 +172,16 @@ def run_verify(args) -> int:
             "calib_error_deg": None if args.calib_sweep else calib,
             "calib_mode": "sign" if args.calib_sweep else "uniform",
             "calib_sweep": bool(args.calib_sweep),
+            "starts": start_mode,
             "physics": {"dt": setup.physics.dt, "iterations": setup.physics.iterations,
                         "settle_time": setup.physics.settle_time},
             "record_every": setup.record_every,
         },
         "runs": runs,
     }
+    if certificate is not None:
+        doc["certificate"] = certificate.as_json()
+        doc["settings"]["trials"] = certificate.trials
     text = json.dumps(doc, indent=1) + "\n" if args.json else text_report(doc)
     if write_gif is not None:
         if first_trace is None:
@@ -175,8 +206,9 @@ def add_verify_parser(subparsers):
     p.add_argument("part", metavar="PART.json", help="the part the plan was made for")
     p.add_argument("plan", metavar="PLAN.bin")
     p.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
-    p.add_argument("--trials", type=int_type(1, vf.MAX_TRIALS, "--trials"), default=vf.DEFAULT_TRIALS,
-                   help=f"Monte-Carlo trials (per row with --calib-sweep; default {vf.DEFAULT_TRIALS})")
+    p.add_argument("--trials", type=int_type(1, vf.MAX_TRIALS, "--trials"), default=None,
+                   help=f"Monte-Carlo trials (per row with --calib-sweep; default {vf.DEFAULT_TRIALS}; "
+                        f"with --certify the most it may run, default {CERTIFY_TRIALS})")
     p.add_argument("--mu", type=range_type(), default=None, metavar="LO..HI",
                    help=f"friction coefficient range, uniform (default {vf.DEFAULT_MU_LO:g}..the plan's mu_max)")
     p.add_argument("--restitution", type=range_type(1.0), default=None, metavar="LO..HI",
@@ -184,6 +216,13 @@ def add_verify_parser(subparsers):
     p.add_argument("--calib-error", type=degrees_type(MAX_CALIB_DEG), default=None, metavar="DEG",
                    help=f"per-servo constant angle error, uniform in ±DEG, each servo independently "
                         f"(default {vf.DEFAULT_CALIB_DEG:g})")
+    p.add_argument("--starts", choices=vf.START_MODES, default="rests",
+                   help="where the trials start: 'rests' (every start state, positions along the whole "
+                        "palm; the default), 'drops' (a homing plan's real start: the part dropped into "
+                        "the loading V at any rotation) or 'both' (every other trial a drop)")
+    p.add_argument("--certify", action="store_true",
+                   help="certify: run the trials in rounds of 100 until the Wilson 95%% lower bound "
+                        "reaches 99%% or can no longer reach it within --trials (then default 1000)")
     p.add_argument("--calib-sweep", action="store_true",
                    help="success against calibration error: a run at each of 0, 2, 5, 8, 11 deg per servo "
                         "(each servo exactly ±DEG, random sign)")

@@ -7,8 +7,8 @@ and validation: docs/simulation.md.
     from plancc.sim import Physics, Outcome, simulate, tilt_samples, OUTCOME_KINDS
 """
 
-from plancc.sim.model import OUTCOME_KINDS, Outcome, Physics
+from plancc.sim.model import OUTCOME_KINDS, Drop, Outcome, Physics
 from plancc.sim.runner import simulate
 from plancc.sim.samples import hold_samples, tilt_samples
 
-__all__ = ["OUTCOME_KINDS", "Outcome", "Physics", "simulate", "tilt_samples", "hold_samples"]
+__all__ = ["OUTCOME_KINDS", "Drop", "Outcome", "Physics", "simulate", "tilt_samples", "hold_samples"]

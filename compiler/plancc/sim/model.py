@@ -42,6 +42,19 @@ class Physics:
     seed: int = 0
 
 
+class Drop(NamedTuple):
+    """A start that is no rest state: the part let go at rest above the
+    loading V (docs/simulation.md, "Start"), at rotation `theta` (rad, of the
+    part file's frame), its CG `lift` part sizes above the lowest place it
+    fits touching both palms, and at fraction `across` of the width the V
+    leaves it at that height (0 nearest the left palm, 1 the right one).
+    plancc.sim.placement.drop_pose turns it into a pose."""
+
+    across: float
+    theta: float
+    lift: float
+
+
 class Outcome(NamedTuple):
     """Result of one trial.
 

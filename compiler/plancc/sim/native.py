@@ -33,7 +33,8 @@ from plancc.model.geometry import PartGeometry
 from plancc.model.rig import Rig
 from plancc.model.states import State
 from plancc.sim import classify, placement, runner, world
-from plancc.sim.model import Outcome, Physics
+from plancc.sim.model import Drop, Outcome, Physics
+from plancc.sim.placement import drop_pose
 
 try:
     from plancc.sim import _engine
@@ -122,8 +123,19 @@ class _Encoded:
 _ENCODED = _Encoded()
 
 
-def _trial(start: State, ph: Physics) -> dict:
-    return {"start": {"edge": int(start.edge), "palm": str(start.palm)},
+def _start(start, ph: Physics, geom: PartGeometry, rig: Rig, samples) -> dict:
+    """A rest state as (edge, palm); a Drop as its pose, placed here by
+    plancc.sim.placement at the first row's actual palm angles (the engine
+    takes a pose as it is)."""
+    if isinstance(start, Drop):
+        psi_l = float(samples[0, 3]) + float(ph.calib_error[0])
+        psi_r = float(samples[0, 4]) + float(ph.calib_error[1])
+        return {"pose": [_num(v) for v in drop_pose(geom, rig, start, psi_l, psi_r)]}
+    return {"edge": int(start.edge), "palm": str(start.palm)}
+
+
+def _trial(start, ph: Physics, geom: PartGeometry, rig: Rig, samples) -> dict:
+    return {"start": _start(start, ph, geom, rig, samples),
             "mu": _num(ph.mu), "restitution": _num(ph.restitution),
             "calib_error": [_num(ph.calib_error[0]), _num(ph.calib_error[1])],
             "start_pos": _num(ph.start_pos), "dt": _num(ph.dt), "iterations": int(ph.iterations),
@@ -138,7 +150,7 @@ def batch_text(geom: PartGeometry, rig: Rig, samples, trials: Sequence[tuple[Sta
         raise ValueError("samples must be rows (t, phi, beta, psi_left, psi_right)")
     head = json.dumps({"format": BATCH_FORMAT, "version": BATCH_VERSION, "model": model_constants(),
                        "record": bool(record), "record_every": _num(record_every),
-                       "trials": [_trial(s, p) for s, p in trials]})
+                       "trials": [_trial(s, p, geom, rig, samples) for s, p in trials]})
     return head[:-1] + ", " + _ENCODED.get(geom, rig, samples) + "}"
 
 
@@ -165,7 +177,20 @@ def simulate_batch(geom: PartGeometry, rig: Rig, samples, trials: Sequence[tuple
     an Outcome for each, or (not raised) a ValueError where the start pose
     does not fit, a RuntimeError where a check inside Chipmunk failed. A bad
     batch raises ValueError before any trial runs."""
-    return [_outcome(r) for r in run_batch(batch_text(geom, rig, samples, trials, record, record_every))]
+    samples = np.asarray(samples, dtype=float)
+    errors: dict[int, ValueError] = {}
+    kept = []
+    for i, (s, p) in enumerate(trials):
+        if isinstance(s, Drop) and samples.ndim == 2 and len(samples) and samples.shape[1] >= 5:
+            try:
+                _start(s, p, geom, rig, samples)
+            except ValueError as e:   # a drop that does not fit is that trial's error, as in pymunk
+                errors[i] = e
+                continue
+        kept.append((s, p))
+    got = iter([_outcome(r) for r in run_batch(batch_text(geom, rig, samples, kept, record, record_every))]
+               if kept or not trials else [])
+    return [errors[i] if i in errors else next(got) for i in range(len(trials))]
 
 
 def simulate(geom: PartGeometry, rig: Rig, samples, start: State, physics: Physics, *,

@@ -9,7 +9,7 @@ import numpy as np
 
 from plancc.model.geometry import PartGeometry, outward_normal_angles, rotation
 from plancc.model.rig import Rig
-from plancc.model.states import LEFT, State, other_palm
+from plancc.model.states import LEFT, RIGHT, State, other_palm
 from plancc.sim.world import inward_normal_angle
 
 # Clearance kept between the part and the hinge end / free end / other palm,
@@ -63,3 +63,47 @@ def start_pose(geom: PartGeometry, rig: Rig, state: State, psi_left: float,
     s = s_lo + f * (s_hi - s_lo)
     c = s * u + lift * n_in
     return float(c[0]), float(c[1]), float(theta)
+
+
+def drop_pose(geom: PartGeometry, rig: Rig, drop, psi_left: float,
+              psi_right: float) -> tuple[float, float, float]:
+    """(x, y, theta) of a Drop (plancc.sim.model.Drop) into the cone of palm
+    angles (psi_left, psi_right): the part at rotation drop.theta keeps
+    CLEARANCE_REL of its size off both palms' lines (through the hinge);
+    the lowest CG that does so is where the two constraints meet; the CG goes
+    drop.lift sizes higher, and across the width the cone leaves it there.
+    Raises ValueError when the cone is not a V (psi_left - psi_right >= pi)
+    or the part would stick out of the palms' free ends."""
+    if psi_left - psi_right >= math.pi - 1e-9 or psi_left - psi_right <= 1e-9:
+        raise ValueError("a drop needs a V: the cone is flat, reflex or closed")
+    theta = float(drop.theta)
+    r = (geom.hull - geom.cg) @ rotation(theta).T
+    clear = CLEARANCE_REL * geom.size
+    n_l = _unit(inward_normal_angle(LEFT, psi_left))
+    n_r = _unit(inward_normal_angle(RIGHT, psi_right))
+    # off both palms' lines: c . n >= clear - min_k r_k . n
+    a_l = clear - float(np.min(r @ n_l))
+    a_r = clear - float(np.min(r @ n_r))
+    apex = np.linalg.solve(np.array([n_l, n_r]), np.array([a_l, a_r]))
+    y = float(apex[1]) + max(float(drop.lift), 0.0) * geom.size
+    # every constraint as g . c <= h: the two palms' lines, and inside both
+    # palms' free ends (c + r_k) . u <= palm_length - clear
+    cons = [(-n_l, -a_l), (-n_r, -a_r)]
+    for psi in (psi_left, psi_right):
+        u = _unit(psi)
+        cons.append((u, rig.palm_length - clear - float(np.max(r @ u))))
+    lo, hi = -math.inf, math.inf
+    for g, h in cons:
+        rhs = h - float(g[1]) * y
+        if g[0] > 1e-12:
+            hi = min(hi, rhs / float(g[0]))
+        elif g[0] < -1e-12:
+            lo = max(lo, rhs / float(g[0]))
+        elif rhs < 0:
+            lo, hi = math.inf, -math.inf
+    if lo > hi and lo - hi < 1e-9 * geom.size:   # at the apex itself
+        lo = hi = 0.5 * (lo + hi)
+    if not lo <= hi:
+        raise ValueError(f"the dropped part does not fit in the V at {drop.lift:.3g} sizes above its lowest pose")
+    f = min(max(float(drop.across), 0.0), 1.0)
+    return float(lo + f * (hi - lo)), y, theta

@@ -11,8 +11,8 @@ from plancc.model.geometry import PartGeometry
 from plancc.model.rig import Rig
 from plancc.model.states import LEFT, State
 from plancc.sim.classify import REST_HOLD, RestMeter, fell_off, rest_state
-from plancc.sim.model import Outcome, Physics
-from plancc.sim.placement import start_pose
+from plancc.sim.model import Drop, Outcome, Physics
+from plancc.sim.placement import drop_pose, start_pose
 from plancc.sim.world import build_world
 
 # The part's state is checked every CHECK_EVERY steps (10 ms at dt = 1 ms).
@@ -33,14 +33,15 @@ def palm_schedule(samples: np.ndarray, physics: Physics) -> tuple[np.ndarray, np
     return times, psi + np.asarray(physics.calib_error, dtype=float)
 
 
-def simulate(geom: PartGeometry, rig: Rig, samples: np.ndarray, start: State,
+def simulate(geom: PartGeometry, rig: Rig, samples: np.ndarray, start: State | Drop,
              physics: Physics, *, record: bool = False, record_every: float = 0.02) -> Outcome:
     """Run one trial. `samples`: the commanded trajectory as rows (t, phi,
     beta, psi_left, psi_right), exactly what plancc.plan.trajectory.sample(plan,
     rate_hz) returns; the palms follow it, linearly interpolated between
     rows, with matching angular velocities. At t = 0 the part rests on edge
     start.edge on palm start.palm at the pose of the first row, at
-    physics.start_pos along that palm. `rig` is in the part's units
+    physics.start_pos along that palm; a Drop start is let go at rest at
+    plancc.sim.placement.drop_pose (physics.start_pos unused). `rig` is in the part's units
     (rig.in_units(part units)). Pure: same inputs -> same Outcome.
 
     The trial ends early when the part falls off, or when, after the
@@ -53,11 +54,15 @@ def simulate(geom: PartGeometry, rig: Rig, samples: np.ndarray, start: State,
     times, psi = palm_schedule(samples, physics)
     world = build_world(geom, rig, physics)
     space, body = world.space, world.part
-    x0, y0, th0 = start_pose(geom, rig, start, psi[0, 0], psi[0, 1], physics.start_pos)
     n_traj = len(times) - 1
     w = np.diff(psi, axis=0) / dt if n_traj else np.zeros((0, 2))
-    # The part starts moving with its palm (it rests on it).
-    w0 = w[0, 0 if start.palm == LEFT else 1] if n_traj else 0.0
+    if isinstance(start, Drop):
+        x0, y0, th0 = drop_pose(geom, rig, start, psi[0, 0], psi[0, 1])
+        w0 = 0.0
+    else:
+        x0, y0, th0 = start_pose(geom, rig, start, psi[0, 0], psi[0, 1], physics.start_pos)
+        # The part starts moving with its palm (it rests on it).
+        w0 = w[0, 0 if start.palm == LEFT else 1] if n_traj else 0.0
     body.position = (x0, y0)
     body.angle = th0
     body.velocity = (-w0 * y0, w0 * x0)

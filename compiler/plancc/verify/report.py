@@ -46,6 +46,19 @@ def _divergence_lines(run: dict) -> list[str]:
     return [head] + lines + tail
 
 
+STARTS_TEXT = {"rests": "start position 0..1",
+               "drops": "dropped into the loading V",
+               "both": "every other trial dropped into the loading V, the others at positions 0..1"}
+
+
+def certificate_line(c: dict) -> str:
+    """One line of a certification (plancc.verify.certify)."""
+    verdict = "certified" if c["certified"] else "NOT certified"
+    cmp = ">=" if c["certified"] else "<"
+    return (f"  {verdict}: Wilson 95% lower bound {_pct(c['lower'])} {cmp} {_pct(c['target'])} after "
+            f"{c['successes']}/{c['trials']} successes ({c['engine']} engine, seed {c['seed']})")
+
+
 def text_report(doc: dict) -> str:
     s = doc["settings"]
     cal = ("swept: " + ", ".join(f"{m:g}" for m in SWEEP_DEG) + " deg per servo, random sign"
@@ -56,8 +69,10 @@ def text_report(doc: dict) -> str:
         + f", start {doc['start']}, goal {', '.join(doc['goal_set'])}"
         + (f" (modulo symmetry: {doc['goal_set_source']})" if len(doc["goal_set"]) > 1 else ""),
         f"  mu {_range_text(s['mu'])}, e {_range_text(s['restitution'])}, calibration error {cal}, "
-        f"start position 0..1, seed {s['seed']}, {s['jobs']} job{'s' if s['jobs'] != 1 else ''}",
+        f"{STARTS_TEXT[s.get('starts', 'rests')]}, seed {s['seed']}, {s['jobs']} job{'s' if s['jobs'] != 1 else ''}",
     ]
+    if "certificate" in doc:
+        lines.append(certificate_line(doc["certificate"]))
     if not s["calib_sweep"]:
         run = doc["runs"][0]
         lines += _run_line(run)

@@ -8,7 +8,7 @@ import math
 from typing import Sequence
 
 from plancc.model.states import State
-from plancc.verify.trials import Setup, TrialParams, TrialResult
+from plancc.verify.trials import DROP, Setup, TrialParams, TrialResult, expected_for, start_key
 
 WILSON_Z = 1.959963984540054   # the 97.5 % normal quantile: a two-sided 95 % interval
 
@@ -85,14 +85,15 @@ def summarize(setup: Setup, params: Sequence[TrialParams], results: Sequence[Tri
         if c == WRONG_STATE:
             lab = r.state.label(names)
             wrong[lab] = wrong.get(lab, 0) + 1
-        b = by_start.setdefault(p.start.label(names), {"trials": 0, "success": 0})
+        key0 = start_key(p.start)
+        b = by_start.setdefault(_label(key0, names), {"trials": 0, "success": 0})
         b["trials"] += 1
         b["success"] += c == SUCCESS
-        exp = setup.expected[p.start]
+        exp = expected_for(setup, key0)
         k = first_divergence(r.observed, exp)
         if k is not None:
             div_count[k] += 1
-            before = p.start if k == 0 else r.observed[k - 1]
+            before = key0 if k == 0 else r.observed[k - 1]
             key = (_label(before, names), _label(r.observed[k], names))
             ent = div_trans[k].setdefault(key, [0, set()])
             ent[0] += 1
@@ -101,7 +102,7 @@ def summarize(setup: Setup, params: Sequence[TrialParams], results: Sequence[Tri
                 recovered += 1
         if trial_list:
             trials.append({
-                "index": p.index, "start": p.start.label(names), "start_pos": p.start_pos,
+                "index": p.index, "start": _label(key0, names), "start_pos": p.start_pos,
                 "mu": p.mu, "restitution": p.restitution,
                 "calib_error_deg": [math.degrees(p.calib_error[0]), math.degrees(p.calib_error[1])],
                 "outcome": c, "state": None if r.state is None else r.state.label(names),
@@ -110,10 +111,10 @@ def summarize(setup: Setup, params: Sequence[TrialParams], results: Sequence[Tri
                 "observed": [_label(o, names) for o in r.observed],
             })
     # the expected sets over the starts that were tried
-    tried = sorted({p.start for p in params})
+    tried = sorted({start_key(p.start) for p in params}, key=lambda s: (s == DROP, str(s)))
     steps = []
     for i in range(nsteps):
-        exp_i = sorted(set().union(*(setup.expected[s][i] for s in tried))) if tried else []
+        exp_i = sorted(set().union(*(expected_for(setup, s)[i] for s in tried))) if tried else []
         steps.append({
             "step": i + 1, "kind": setup.step_kinds[i], "t_end": setup.step_ends[i],
             "expected": _labels(exp_i, names),

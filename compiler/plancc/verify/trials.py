@@ -49,6 +49,7 @@ from plancc.errors import PlanccError
 from plancc.model.states import State
 from plancc.plan import trajectory as tr
 from plancc.sim.classify import moved_little, pose_state
+from plancc.sim.model import Drop
 from plancc.sim.pool import trial_pool
 
 DEFAULT_RATE_HZ = 200.0        # trajectory samples per second handed to the simulator
@@ -99,7 +100,7 @@ def parse_range(text: str, hi_max: float | None = None) -> tuple[float, float]:
 @dataclass(frozen=True)
 class TrialParams:
     index: int
-    start: State
+    start: State | Drop   # a Drop: dropped into the loading V (start_pos is then its `across`)
     start_pos: float
     mu: float
     restitution: float
@@ -113,10 +114,48 @@ def draw_uniforms(seed: int, n: int) -> np.ndarray:
     return np.random.Generator(np.random.PCG64(seed)).random((n, UNIFORMS))
 
 
+# Drops (verify --starts drops): the part let go above the loading V at any
+# rotation, across the whole V, its CG up to DROP_LIFT_MAX part sizes above
+# the lowest place it fits (plancc.sim.model.Drop).
+DROP_LIFT_MAX = 1.0
+DROP = "drop"          # a Drop's label in the report and its key in Setup.expected
+START_MODES = ("rests", "drops", "both")
+
+
+def draw_drop_uniforms(seed: int, n: int) -> np.ndarray:
+    """(n, 3) uniforms for the drops (across, rotation, lift), a stream of
+    their own (so the rows of draw_uniforms stay what they were): row k is
+    the same whatever n is."""
+    ss = np.random.SeedSequence([int(seed), 0xD809])
+    return np.random.Generator(np.random.PCG64(ss)).random((n, 3))
+
+
+def start_key(start) -> State | str:
+    """A start as the report names it: the state, or DROP."""
+    return DROP if isinstance(start, Drop) else start
+
+
+def expected_for(setup, start) -> tuple:
+    """The per-step expected sets of a trial from `start`; a drop expects what
+    every start does (a plan's promise is over its whole start set:
+    expected_after_steps)."""
+    if isinstance(start, Drop) or start == DROP:
+        return next(iter(setup.expected.values()))
+    return setup.expected[start]
+
+
 def trial_params(u: np.ndarray, starts: Sequence[State], mu: tuple[float, float],
                  restitution: tuple[float, float], calib_deg: float,
-                 calib_mode: str = "uniform") -> list[TrialParams]:
-    """The trials' parameters from the uniform matrix (see the module doc)."""
+                 calib_mode: str = "uniform", drops: np.ndarray | None = None,
+                 start_mode: str = "rests") -> list[TrialParams]:
+    """The trials' parameters from the uniform matrix (see the module doc).
+    `start_mode` "drops": every trial a Drop from row k of `drops`
+    (draw_drop_uniforms); "both": the even trials drops, the odd ones rest
+    states; "rests": rest states only."""
+    if start_mode not in START_MODES:
+        raise ValueError(f"start_mode must be one of {START_MODES}, not {start_mode!r}")
+    if start_mode != "rests" and (drops is None or len(drops) < len(u)):
+        raise ValueError("drops need a row of draw_drop_uniforms per trial")
     if calib_mode not in CALIB_MODES:
         raise ValueError(f"calib_mode must be one of {CALIB_MODES}, not {calib_mode!r}")
     starts = list(starts)
@@ -130,8 +169,12 @@ def trial_params(u: np.ndarray, starts: Sequence[State], mu: tuple[float, float]
             cal = (d * (2.0 * row[U_CAL_L] - 1.0), d * (2.0 * row[U_CAL_R] - 1.0))
         else:
             cal = (d if row[U_CAL_L] >= 0.5 else -d, d if row[U_CAL_R] >= 0.5 else -d)
+        start, pos = starts[i], float(row[U_POS])
+        if start_mode == "drops" or (start_mode == "both" and k % 2 == 0):
+            across, rot, lift = (float(v) for v in drops[k])
+            start, pos = Drop(across, math.pi * (2.0 * rot - 1.0), DROP_LIFT_MAX * lift), across
         out.append(TrialParams(
-            index=k, start=starts[i], start_pos=float(row[U_POS]),
+            index=k, start=start, start_pos=pos,
             mu=float(mu[0] + (mu[1] - mu[0]) * row[U_MU]),
             restitution=float(restitution[0] + (restitution[1] - restitution[0]) * row[U_E]),
             calib_error=(float(cal[0]) + 0.0, float(cal[1]) + 0.0),
@@ -284,7 +327,9 @@ def run_trial(setup: Setup, p: TrialParams, backend, keep_trace: bool = False) -
         o = backend.simulate(setup.geom, setup.rig, setup.samples, p.start, phys, record=True,
                              record_every=setup.record_every)
     except Exception as e:  # noqa: BLE001 - reported with the trial's parameters
-        raise TrialFailed(f"plancc verify: trial {p.index} (start {p.start.edge}:{p.start.palm}, "
+        where = (f"drop {p.start.across:.6g}, {p.start.theta:.6g} rad, {p.start.lift:.6g}"
+                 if isinstance(p.start, Drop) else f"start {p.start.edge}:{p.start.palm}")
+        raise TrialFailed(f"plancc verify: trial {p.index} ({where}, "
                           f"start_pos {p.start_pos:.6g}, mu {p.mu:.6g}, e {p.restitution:.6g}, "
                           f"calib_error {p.calib_error[0]:.6g}, {p.calib_error[1]:.6g} rad, seed {p.seed}): "
                           f"the simulator failed: {type(e).__name__}: {e}") from None
