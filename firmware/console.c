@@ -261,6 +261,7 @@ static void pr_fields(struct fw *fw, const char *fmt, const void *base, const ui
     X(cal, 0,                                                                                          \
       "  cal left|right <deg>       this pulse is that palm angle (left 90/180, right 0/90)\n"         \
       "  cal show | cal save | cal reset [left|right]\n")                                              \
+    X(slip, 0, "  slip left|right [rad/s]    tilt that palm from level until a key: the slip angle\n")  \
     X(save, 1, "")                                                                                     \
     X(plan, 2, "  plan info | upload | run [count, 0 = until stop]\n")                                 \
     X(upload, 1, "")                                                                                   \
@@ -695,6 +696,75 @@ static uint8_t cmd_cal(struct fw *fw, char **tok, uint8_t n)
     return E_BAD_ARGUMENT;
 }
 
+/* Twice a palm's tilt from level (1e-4 rad), from the pose: the left palm
+ * pi - psi_L, 2 theta = pi - phi - 2 beta; the right palm psi_R,
+ * 2 theta = pi - phi + 2 beta (kin_psi2_left/right). */
+static FW_NOINLINE int32_t tilt2(const struct exec *ex, uint8_t ch)
+{
+    int32_t b2 = INT32_C(2) * ex->beta;
+    return KIN_PI - ex->phi + (ch == HAL_PWM_LEFT ? -b2 : b2);
+}
+
+/* slip left|right [rad/s]: the slip test (docs/console.md, docs/rig-setup.md).
+ * From that palm horizontal, tilt it up (the other palm held) at
+ * FW_SLIP_OMEGA or the speed given, by at most FW_SLIP_MAX_TILT, within its
+ * travel and never closing the cone below phi_min against the other palm;
+ * the next byte received stops it (console_byte) and console_slip reports
+ * the tilt theta from horizontal (mu = tan theta). The tilt d is even, so
+ * that the end pose is exact: the left palm down by d is (phi - d,
+ * beta - d/2), the right palm up by d (phi - d, beta + d/2). */
+static uint8_t cmd_slip(struct fw *fw, char **tok, uint8_t n)
+{
+    struct exec *ex = &fw->ex;
+    uint8_t ch = channel_of(tok[1]);
+    int32_t omega = FW_SLIP_OMEGA, d, half;
+    if ((n != 2u && n != 3u) || ch == NONE ||
+        (n == 3u && !parse_num(tok[2], 3, 1, (int32_t)FW_SLIP_OMEGA_MAX, &omega)))
+        return E_BAD_ARGUMENT;
+    if (fw->alarm != A_NONE)
+        return E_ALARM;
+    if (exec_busy(ex))
+        return E_BUSY;
+    if (!ex->pose_known || exec_off(ex))
+        return E_POSE_UNKNOWN;
+    if (fw_abs32(tilt2(ex, ch)) > INT32_C(2) * FW_SLIP_LEVEL_TOL)
+        return E_NOT_LEVEL;
+    /* the palm's travel from level (less the level tolerance), the cap, the
+     * other palm's clearance */
+    d = (ch == HAL_PWM_LEFT ? KIN_PI - fw->set.cal[0].lo : fw->set.cal[1].hi) - FW_SLIP_LEVEL_TOL;
+    if (d > FW_SLIP_MAX_TILT)
+        d = FW_SLIP_MAX_TILT;
+    if (d > ex->phi - (int32_t)fw->set.phi_min)
+        d = ex->phi - (int32_t)fw->set.phi_min;
+    if (d < 2)
+        return E_SOFT_LIMIT;
+    half = d >> 1;
+    d = half << 1;
+    if (ch == HAL_PWM_LEFT)
+        half = -half;
+    if (!pose_allowed(fw, ex->phi - d, ex->beta + half))
+        return E_SOFT_LIMIT;
+    exec_move_at(ex, ex->phi - d, ex->beta + half, (uint16_t)omega, &fw->set);
+    ex->slip = (uint8_t)(ch + 1u);
+    return E_OK;
+}
+
+void console_slip(struct fw *fw, uint8_t end)
+{
+    struct exec *ex = &fw->ex;
+    const struct seg *g = &ex->mv[ex->cur].seg;
+    uint8_t ch = (uint8_t)(ex->slip - 1u);
+    int32_t d = (g->phi0 - ex->phi) & ~INT32_C(1), half = d >> 1;
+    /* back onto the tilt's line, the other palm exactly where it was (phi
+     * and beta of a stop are rounded each on its own: 1e-4 rad off, which
+     * put a level palm a little past its travel) */
+    ex->phi = g->phi0 - d;
+    ex->beta = g->beta0 + (ch == HAL_PWM_LEFT ? -half : half);
+    ex->slip = 0;
+    pr(fw, FW_STR("[slip " F_ROM F_ROM " theta:" F_DEG2 "]\n"), chan_name(ch), end ? FW_STR(" end") : FW_STR(""),
+       tilt2(ex, ch));
+}
+
 static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
 {
     FW_OPAQUE(fw); /* smaller: fields relative to fw */
@@ -969,6 +1039,13 @@ FW_NOINLINE uint8_t console_byte(struct fw *fw, uint8_t c)
 {
     struct console *con = &fw->con;
     uint8_t a = FW_ACT_NONE;
+    if (fw->ex.slip && exec_busy(&fw->ex)) {
+        /* the key of the slip test: stop where the palm is, report; the
+         * byte is not part of a line */
+        exec_stop(&fw->ex);
+        console_slip(fw, 0);
+        return FW_ACT_NONE;
+    }
     if (c == '\r' || c == '\n') {
         if (c == '\n' && con->last_cr) {
             con->last_cr = 0;

@@ -34,6 +34,10 @@ void console_banner(struct fw *fw);
 void console_alarm(struct fw *fw);
 /* `[settings: ...]`: what store_load_settings found (SET_*), in words. */
 void console_settings(struct fw *fw, uint8_t found);
+/* `[slip <palm> theta:<deg>]`, or with end `[slip <palm> end theta:<deg>]`
+ * (the tilt reached its end with no key): the slip test's result, from the
+ * pose where it stopped; the test is over (ex.slip 0). */
+void console_slip(struct fw *fw, uint8_t end);
 #if FW_LINE_IO
 /* The start input's edge: one run, as `run` (a refusal is printed). */
 void console_start(struct fw *fw);

@@ -26,6 +26,7 @@
     /* 11: not used (`resume` without a hold answers ok) */                    \
     X(E_RIG_LIMIT, 12, "beyond the rig's hard limits")                         \
     X(E_ALARM, 13, "alarm: type unlock first")                                 \
+    X(E_NOT_LEVEL, 14, "palm not horizontal: jog it level first")              \
     /* plan format (docs/plan-format.md, "Errors") */                          \
     X(E_PLAN_SIZE, 20, "plan: length outside 36..448 or not 32+8n")            \
     X(E_PLAN_MAGIC, 21, "plan: bad magic")                                     \

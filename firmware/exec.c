@@ -296,10 +296,11 @@ FW_NOINLINE void exec_jump(struct exec *ex, int32_t phi, int32_t beta, const str
     compute_pulses(ex, s);
 }
 
-/* A move at the jog speed from the pose to (phi1, beta1), then hold_us:
- * the current move, in `state` (raw: prepare_pulses). */
+/* A move at palm speed omega (the jog speed but for the slip test) from
+ * the pose to (phi1, beta1), then hold_us: the current move, in `state`
+ * (raw: prepare_pulses). */
 static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi1, int32_t beta1, uint32_t hold_us,
-                                     const struct settings *s, const uint16_t *raw)
+                                     const struct settings *s, const uint16_t *raw, uint16_t omega)
 {
     struct move *m;
     if (ex->state == EX_IDLE)
@@ -309,11 +310,12 @@ static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi
     m = cur_mv(ex);
     m->seg.phi0 = ex->phi;
     m->seg.beta0 = ex->beta;
-    prepare_move(m, phi1, beta1, s->jog_omega, s->jog_accel, hold_us, s, raw);
+    prepare_move(m, phi1, beta1, omega, s->jog_accel, hold_us, s, raw);
     ex->pose_known = 1;
     ex->raw = 0;
     ex->raw_move = 0;
     ex->homing = 0;
+    ex->slip = 0;
     ex->state = state;
     run_phases(ex, EXEC_PH_ACC, 0);
     if (ex->phase == EXEC_PH_END) { /* already there: the move ends on the next tick */
@@ -325,7 +327,12 @@ static EXEC_NOINLINE void start_move(struct exec *ex, uint8_t state, int32_t phi
 
 void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
-    start_move(ex, EX_MOVE, phi, beta, 0, s, 0);
+    start_move(ex, EX_MOVE, phi, beta, 0, s, 0, s->jog_omega);
+}
+
+void exec_move_at(struct exec *ex, int32_t phi, int32_t beta, uint16_t omega, const struct settings *s)
+{
+    start_move(ex, EX_MOVE, phi, beta, 0, s, 0, omega);
 }
 
 #define SETTLE_US ((uint32_t)FW_SETTLE_MS * UINT32_C(1000))
@@ -333,7 +340,7 @@ void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct setti
 void exec_settle(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s)
 {
     exec_jump(ex, phi, beta, s);
-    start_move(ex, EX_MOVE, phi, beta, SETTLE_US, s, 0);
+    start_move(ex, EX_MOVE, phi, beta, SETTLE_US, s, 0, s->jog_omega);
 }
 
 void exec_raw_move(struct exec *ex, uint8_t channel, uint16_t half_us, const struct settings *s)
@@ -347,7 +354,7 @@ void exec_raw_move(struct exec *ex, uint8_t channel, uint16_t half_us, const str
     psi[channel] = kin_angle_of_pulse(&s->cal[channel], half_us);
     psi[o] = kin_angle_of_pulse(&s->cal[o], ex->pulse[o]);
     kin_pose_from_palms(psi[0], psi[1], &phi, &beta);
-    start_move(ex, EX_MOVE, phi, beta, 0, s, r);
+    start_move(ex, EX_MOVE, phi, beta, 0, s, r, s->jog_omega);
     ex->raw_move = 1;
 }
 
@@ -379,7 +386,7 @@ void exec_run(struct exec *ex, const struct plan_src *src, const struct plan_hdr
         hold = approach_hold(ex, ex->phi, ex->beta);
     }
     /* the approach; at the loading pose already, the plan starts on the next tick */
-    start_move(ex, EX_APPROACH, ex->load_phi, ex->load_beta, hold, s, 0);
+    start_move(ex, EX_APPROACH, ex->load_phi, ex->load_beta, hold, s, 0, s->jog_omega);
     ex->next_ok = prepare_next(ex, s); /* the first step, now rather than in a tick */
 }
 

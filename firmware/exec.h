@@ -111,6 +111,7 @@ struct exec {
     uint8_t raw;          /* outputs come from `pulse`, not from phi/beta */
     uint8_t raw_move;     /* the current move is a raw pulse's ramp: raw when it ends */
     uint8_t homing;       /* the current move is `home`'s: EXEC_EV_HOME_DONE when it ends */
+    uint8_t slip;         /* the current move is a slip test's: 1 + the palm's channel (console.c), else 0 */
     uint8_t frame_ticks;  /* ticks in a servo frame (20 ms), rounded up: how late a tick is late (fw.c) */
     uint8_t override_pct; /* speed override, 1 ... 100 */
     uint8_t step;         /* current plan step */
@@ -151,6 +152,9 @@ void exec_settle(struct exec *ex, int32_t phi, int32_t beta, const struct settin
 static inline uint8_t exec_off(const struct exec *ex) { return ex->pulse[0] == 0u; }
 /* Move to a pose at the jog speed. The caller checked the soft limits. */
 void exec_move_to(struct exec *ex, int32_t phi, int32_t beta, const struct settings *s);
+/* The same at palm speed omega (1e-3 rad/s) with the jog acceleration: the
+ * slip test's tilt (console.c), which sets ex->slip after it. */
+void exec_move_at(struct exec *ex, int32_t phi, int32_t beta, uint16_t omega, const struct settings *s);
 /* Run a decoded and checked plan `count` times (0: until stopped). From
  * the outputs off the palms jump to the loading pose and settle there for
  * FW_SETTLE_MS first. */

@@ -194,8 +194,12 @@ static void report_events(struct fw *fw)
         out_nl(o);
     }
     if (ev & EXEC_EV_MOVE_DONE) {
-        out_rom(o, FW_STR("[jog done]"));
-        out_nl(o);
+        if (ex->slip) {
+            console_slip(fw, 1); /* the slip test's tilt ended with no key */
+        } else {
+            out_rom(o, FW_STR("[jog done]"));
+            out_nl(o);
+        }
     }
     /* in time order: a run that ended (ev_t[0]) before the next one
      * started (ev_t[1]) */

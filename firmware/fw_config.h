@@ -67,6 +67,21 @@
                              there; 0: raw pulses strictly inside the travel. Never phi < phi_min. */
 #endif
 
+/* ---- the slip test (`slip`, docs/console.md) ------------------------------ */
+#ifndef FW_SLIP_OMEGA
+#define FW_SLIP_OMEGA 20u /* its palm speed, 1e-3 rad/s: 0.02 rad/s = 1.15 deg/s (slow enough to stop within a
+                             few hundredths of a degree of where a person sees the part slide: docs/rig-setup.md) */
+#endif
+#ifndef FW_SLIP_OMEGA_MAX
+#define FW_SLIP_OMEGA_MAX 100u /* the fastest `slip <palm> <rad/s>` takes: 0.1 rad/s (5.7 deg/s) */
+#endif
+#ifndef FW_SLIP_MAX_TILT
+#define FW_SLIP_MAX_TILT 10472 /* 60 deg (1e-4 rad): the furthest tilt from horizontal (mu = tan 60 deg = 1.73) */
+#endif
+#ifndef FW_SLIP_LEVEL_TOL
+#define FW_SLIP_LEVEL_TOL 9 /* the palm counts as horizontal within 9e-4 rad (0.05 deg) of 180 / 0 deg */
+#endif
+
 /* ---- timing --------------------------------------------------------------- */
 
 #ifndef FW_LATE_TICKS_MAX
@@ -101,6 +116,12 @@
 #endif
 #if FW_CAL_MARGIN < 0 || FW_CAL_MARGIN > 1745
 #error "FW_CAL_MARGIN: 0 ... 1745 (10 deg)"
+#endif
+#if FW_SLIP_OMEGA < 1u || FW_SLIP_OMEGA > FW_SLIP_OMEGA_MAX || FW_SLIP_OMEGA_MAX > 1000u
+#error "FW_SLIP_OMEGA: 1 ... FW_SLIP_OMEGA_MAX <= 1000 (1e-3 rad/s)"
+#endif
+#if FW_SLIP_MAX_TILT < 175 || FW_SLIP_MAX_TILT > 15708
+#error "FW_SLIP_MAX_TILT: 1 ... 90 deg (at 1e-3 rad/s a tilt of 90 deg lasts 26 min, within a segment's 30)"
 #endif
 #if FW_LATE_TICKS_MAX > 250u
 #error "FW_LATE_TICKS_MAX: 0 ... 250"

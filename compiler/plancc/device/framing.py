@@ -37,6 +37,7 @@ FIRMWARE_ERRORS = {
     10: "palm pose unknown: use home",
     12: "beyond the rig's hard limits",
     13: "alarm: type unlock first",
+    14: "palm not horizontal: jog it level first",
     20: "plan: length outside 36..448 or not 32+8n",
     21: "plan: bad magic",
     22: "plan: unknown version",
