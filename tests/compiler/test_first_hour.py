@@ -87,7 +87,7 @@ def test_a_mistyped_command_is_an_unknown_command(capsys):
     code, out, err = run(capsys, "verfy", "x.json", "y.bin")
     assert code == 2
     assert err.strip() == ("plancc: error: plancc: unknown command 'verfy' (commands: analyze, compile, show, "
-                           "trajectory, flash, draw, verify, part; or plancc PART.json -o PLAN.bin); did you mean 'verify'?")
+                           "trajectory, flash, draw, verify, part, rig; or plancc PART.json -o PLAN.bin); did you mean 'verify'?")
 
 
 def test_an_argument_error_names_the_command_once(capsys):

@@ -16,11 +16,12 @@ from plancc.cli.compile import add_compile_parser
 from plancc.cli.draw import add_draw_parser
 from plancc.cli.flash import add_flash_parser
 from plancc.cli.part import add_part_parser
+from plancc.cli.rig import add_rig_parser
 from plancc.cli.show import add_show_parser, add_trajectory_parser
 from plancc.cli.verify import add_verify_parser
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanccError
 
-COMMANDS = ("analyze", "compile", "show", "trajectory", "flash", "draw", "verify", "part")
+COMMANDS = ("analyze", "compile", "show", "trajectory", "flash", "draw", "verify", "part", "rig")
 
 
 class Parser(argparse.ArgumentParser):
@@ -56,6 +57,7 @@ def _build_parser() -> argparse.ArgumentParser:
     add_draw_parser(sub)
     add_verify_parser(sub)
     add_part_parser(sub)
+    add_rig_parser(sub)
     return p
 
 

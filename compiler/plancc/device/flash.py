@@ -94,6 +94,10 @@ class Device:
         except _port_errors() as e:
             raise DeviceError(self.port, f"cannot read from the serial port (the device went away?): {e}") from None
 
+    def send(self, data: bytes) -> None:
+        """Bytes to the device as they are (a real-time character, the slip test's key)."""
+        self._write(data)
+
     def read_line(self, timeout: float) -> str | None:
         """One line from the console, without its end; None on timeout."""
         deadline = time.monotonic() + timeout
@@ -337,13 +341,16 @@ def check_plan_bytes(data: bytes, source: str) -> int:
 
 def flash(plan: bytes, port: str, *, source: str = "plan", baud: int = BAUD, reply_timeout: float = 1.0,
           retries: int = 10, sync_timeout: float = 2 * UPLOAD_TIMEOUT_S,
-          progress: Callable[[int, int], None] | None = None, ser=None) -> int:
+          progress: Callable[[int, int], None] | None = None, ser=None,
+          prepare: Callable[["Device"], None] | None = None) -> int:
     """Upload `plan` (plan.bin bytes) to the device on `port` and confirm it.
 
     Returns the plan id, which the device reported on commit and again in
     `plan info`. A plan the device could not run (its `version` limits:
     check_fits) raises DeviceError with the firmware's code before any of
-    it is sent. `ser` is an already open pyserial object (tests)."""
+    it is sent. `ser` is an already open pyserial object (tests);
+    `prepare(device)` runs once the console answers, before the check
+    (plancc flash --rig: the rig's limits, plancc.device.limits)."""
     plan = bytes(plan)
     want = check_plan_bytes(plan, source)
     own = ser is None
@@ -352,6 +359,8 @@ def flash(plan: bytes, port: str, *, source: str = "plan", baud: int = BAUD, rep
     try:
         dev = Device(ser, port, reply_timeout=reply_timeout, retries=retries, sync_timeout=sync_timeout)
         dev.sync()
+        if prepare is not None:
+            prepare(dev)
         caps = dev.capabilities()
         if caps is not None:
             misfit = check_fits(plan, caps)
