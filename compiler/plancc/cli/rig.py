@@ -172,7 +172,8 @@ def _cmd_calibrate(args) -> int:
           f"{max(math.tan(math.radians(a)) for a in every):.4f}; with the margin {args.mu_margin:g}: "
           f"mu_range {lo:.4f} .. {hi:.4f}")
     print(f"wrote {out}: mu_range, restitution_range, calib_error_deg, gravity {gravity:g} {units}/s^2, slip_deg")
-    print(f"compile with: plancc PART.json --rig {out} --mu-range {lo:.2f}..{hi:.2f} --restitution-range "
+    lo2, hi2 = math.floor(lo * 100) / 100, math.ceil(hi * 100) / 100   # rounded outwards
+    print(f"compile with: plancc PART.json --rig {out} --mu-range {lo2:.2f}..{hi2:.2f} --restitution-range "
           f"{restitution[0]:g}..{restitution[1]:g} --calib-error {calib:g}")
     return 0
 

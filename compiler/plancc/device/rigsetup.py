@@ -174,6 +174,15 @@ def slip_once(dev: Device, ui, palm: str, speed: float | None) -> tuple[bool, fl
            f"Enter to start the tilt: ")
     dev.command(f"slip {palm}" + ("" if speed is None else f" {speed:.3f}"))
     ui.say("tilting slowly: press Enter the moment the part starts to slide")
+    try:
+        return _watch_slip(dev, ui, palm)
+    except KeyboardInterrupt:
+        dev.send(b" ")  # Ctrl-C: the tilt stops where it is before the tool ends
+        raise
+
+
+def _watch_slip(dev: Device, ui, palm: str) -> tuple[bool, float]:
+    """The tilt under way: its angle shown, the key passed on, the result."""
     next_poll = 0.0
     while True:
         for i, m in enumerate(dev.messages):
