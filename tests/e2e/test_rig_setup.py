@@ -31,9 +31,11 @@ class Person:
     the calibration's answers in order, Enter for the part placed, and the
     key about a second after the tilt starts."""
 
-    def __init__(self, proc, cal_answers, other_answers):
+    def __init__(self, proc, cal_answers, other_answers, checks=()):
         self.proc = proc
         self.cal = list(cal_answers)
+        self.checks = list(checks)
+        self.tilt_answers = ["0", "90"]   # a horizontal table is refused, then a vertical rig
         self.other = dict(other_answers)
         self.err: list[str] = []
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -49,6 +51,10 @@ class Person:
             try:
                 if "? now " in line and "us. Enter: yes" in line:
                     self._answer(self.cal.pop(0) if self.cal else "")
+                elif line.startswith("Measure the"):
+                    self._answer(self.checks.pop(0) if self.checks else "")
+                elif line.startswith("Tilt of the palms' plane"):
+                    self._answer(self.tilt_answers.pop(0))
                 elif line.startswith("Put the part on the"):
                     self._answer("")
                 elif "press Enter the moment the part starts to slide" in line:
@@ -100,11 +106,12 @@ def test_rig_calibrate_measures_mu_and_keeps_the_rig_file(realtime_device, tmp_p
     rig.write_text(json.dumps({"units": "mm", "palm_length": 300, "description": "my rig"}))
     proc = subprocess.Popen(
         [sys.executable, "-m", "plancc", "rig", "calibrate", "--port", realtime_device.port, "--rig", str(rig),
-         "--runs", "2", "--slip-speed", str(SLIP_SPEED), "--calib-error", "3"],
+         "--runs", "2", "--slip-speed", str(SLIP_SPEED)],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # the left palm's 90 deg point 10 us higher, then a refused pulse and a word, then accepted
-    person = Person(proc, ["+10", "9999", "ninety", ""], {"Restitution of the part": "0.05..0.2",
-                                                          "Tilt of the palms' plane": "90"})
+    # the servo check: measured 45.5, 44.2, 20.3 and a word then 19.6 deg: the largest difference 0.8
+    person = Person(proc, ["+10", "9999", "ninety", ""], {"Restitution of the part": "0.05..0.2"},
+                    checks=["45.5", "44.2", "20.3", "level", "19.6"])
     got = []
     reader = threading.Thread(target=lambda: got.append(proc.stdout.read()), daemon=True)
     reader.start()
@@ -131,7 +138,9 @@ def test_rig_calibrate_measures_mu_and_keeps_the_rig_file(realtime_device, tmp_p
     mus = [math.tan(math.radians(a)) for a in angles]
     assert written["mu_range"] == pytest.approx([max(0, min(mus) - 0.02), max(mus) + 0.02], abs=2e-4)
     assert written["restitution_range"] == [0.05, 0.2]
-    assert written["calib_error_deg"] == 3
+    assert "not a number of degrees: 'level'" in err
+    assert written["calib_error_deg"] == 2.0   # 0.8 + 1 deg of play, rounded up to 0.5
+    assert "a horizontal table has no gravity along it" in err
     assert written["gravity"] == pytest.approx(9806.65)   # vertical, in mm/s^2
     assert f"mu_range {written['mu_range'][0]:.4f} .. {written['mu_range'][1]:.4f}" in out
 

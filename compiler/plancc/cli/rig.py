@@ -1,12 +1,14 @@
 """`plancc rig calibrate --port PORT`: the guided rig measurement
-(docs/rig-setup.md): servo calibration, the slip test on both palms, then
-restitution, gravity and servo error asked (or given as options), written
-into a rig file. The steps on the device are plancc.device.rigsetup; here
+(docs/rig-setup.md): servo calibration and its check (the servo error),
+the slip test on both palms, then restitution and gravity asked (or given
+as options), written into a rig file. The steps on the device are plancc.device.rigsetup; here
 the questions and answers (standard input, one line each: scripted in
 tests and CI) and the file."""
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
 import os
 import queue
@@ -113,6 +115,14 @@ def _paths(args):
     return src, out
 
 
+def _tilt(text: str) -> float:
+    """argparse type: the palms' plane's tilt, 0 < DEG <= 90."""
+    x = degrees_type(90.0)(text)
+    if x <= 0:
+        raise argparse.ArgumentTypeError("a horizontal table has no gravity along it: the tilt must be > 0 deg")
+    return x
+
+
 def _gravity(ui, args, units: str, current: float | None):
     """g along the palms' plane in the rig's units, from the plane's tilt."""
     if args.gravity is not None:
@@ -121,7 +131,7 @@ def _gravity(ui, args, units: str, current: float | None):
     if tilt is None:
         keep = f"keep {current:g} {units}/s^2" if current is not None else "90 (a vertical rig)"
         tilt = _ask_value(ui, f"Tilt of the palms' plane from horizontal, degrees (90: a vertical rig; "
-                              f"Enter: {keep}): ", degrees_type(90.0), None)
+                              f"Enter: {keep}): ", _tilt, None)
         if tilt is None:
             if current is not None:
                 return current
@@ -146,6 +156,11 @@ def _cmd_calibrate(args) -> int:
         rigsetup.start(dev, ui)
         if not args.skip_servos:
             rigsetup.calibrate_servos(dev, ui)
+        calib = args.calib_error
+        if calib is None:
+            calib = rigsetup.servo_error(dev, ui)
+            if calib is not None:
+                ui.say(f"servo error: {calib:g} deg (the largest difference + {rigsetup.PLAY_DEG:g} deg)")
         angles = rigsetup.slip_test(dev, ui, args.runs, args.slip_speed)
     finally:
         ser.close()
@@ -156,9 +171,9 @@ def _cmd_calibrate(args) -> int:
     restitution = args.restitution_range or _ask_value(
         ui, f"Restitution of the part on the palms, LO..HI (docs/rig-setup.md has a table; Enter: "
             f"{DEFAULT_RESTITUTION[0]:g}..{DEFAULT_RESTITUTION[1]:g}): ", range_type(1.0), DEFAULT_RESTITUTION)
-    calib = args.calib_error if args.calib_error is not None else _ask_value(
-        ui, f"Largest servo error left after calibration, degrees (docs/rig-setup.md; Enter: "
-            f"{DEFAULT_CALIB_ERROR:g}): ", degrees_type(45.0), DEFAULT_CALIB_ERROR)
+    if calib is None:   # the check skipped
+        calib = _ask_value(ui, f"Largest servo error left after calibration, degrees (docs/rig-setup.md; "
+                               f"Enter: {DEFAULT_CALIB_ERROR:g}): ", degrees_type(45.0), DEFAULT_CALIB_ERROR)
     gravity = _gravity(ui, args, units, data.get("gravity"))
     changes = {"mu_range": [round(lo, 4), round(hi, 4)], "restitution_range": list(restitution),
                "calib_error_deg": calib, "gravity": gravity,
@@ -166,11 +181,13 @@ def _cmd_calibrate(args) -> int:
     if "units" not in data:
         changes = {"units": units, **changes}
     text = updated_rig_text(data, changes, out)
-    write_file(out, text)
+    # the results first: a file that cannot be written loses nothing
     print(f"slip angles: left {angles['left']}, right {angles['right']} deg")
     print(f"mu = tan(theta): {min(math.tan(math.radians(a)) for a in every):.4f} .. "
           f"{max(math.tan(math.radians(a)) for a in every):.4f}; with the margin {args.mu_margin:g}: "
           f"mu_range {lo:.4f} .. {hi:.4f}")
+    print("measured: " + json.dumps(changes))
+    write_file(out, text)
     print(f"wrote {out}: mu_range, restitution_range, calib_error_deg, gravity {gravity:g} {units}/s^2, slip_deg")
     lo2, hi2 = math.floor(lo * 100) / 100, math.ceil(hi * 100) / 100   # rounded outwards
     print(f"compile with: plancc PART.json --rig {out} --mu-range {lo2:.2f}..{hi2:.2f} --restitution-range "
@@ -205,9 +222,9 @@ def add_rig_parser(subparsers):
     c.add_argument("--restitution-range", type=range_type(1.0), default=None, metavar="LO..HI",
                    help="do not ask: this restitution range")
     c.add_argument("--calib-error", type=degrees_type(45.0), default=None, metavar="DEG",
-                   help="do not ask: this servo error")
+                   help="do not check: this servo error")
     g = c.add_mutually_exclusive_group()
-    g.add_argument("--table-tilt", type=degrees_type(90.0), default=None, metavar="DEG",
+    g.add_argument("--table-tilt", type=_tilt, default=None, metavar="DEG",
                    help="do not ask: the palms' plane is tilted DEG from horizontal (90: vertical); "
                         "gravity = 9.80665 m/s^2 sin(DEG) in the rig's units")
     g.add_argument("--gravity", type=positive_number, default=None, metavar="G",

@@ -150,6 +150,52 @@ def calibrate_servos(dev: Device, ui) -> list[str]:
     return shown
 
 
+# The servo check after calibration: (jog line, palm, tilt from horizontal expected).
+CHECK_POSES = (
+    ("jog left 135", "left", 45.0),
+    ("jog right 45", "right", 45.0),
+    ("jog left 160", "left", 20.0),
+    ("jog right 20", "right", 20.0),
+)
+PLAY_DEG = 1.0      # added to the largest difference: a hobby servo's dead band (~5 us: 0.5 deg) and gear play
+
+
+def servo_error(dev: Device, ui) -> float | None:
+    """The servo check: each palm jogged to known angles, the person
+    measures each with an inclinometer; the largest difference plus
+    PLAY_DEG, rounded up to 0.5 deg. None when the person skips it (Enter
+    at the first pose)."""
+    worst = None
+    for line, palm, want in CHECK_POSES:
+        try:
+            move(dev, line)
+        except DeviceError as e:
+            if e.code != 6:
+                raise
+            ui.say(f"'{line}' is outside this rig's limits: that pose is left out")
+            continue
+        while True:
+            a = ui.ask(f"Measure the {palm} palm's tilt from horizontal with an inclinometer (the firmware says "
+                       f"{want:g} deg); type it in degrees (Enter: {'skip the check' if worst is None else 'skip this pose'}): ")
+            if not a.strip():
+                break
+            try:
+                got = float(a)
+            except ValueError:
+                ui.say(f"not a number of degrees: {a.strip()!r}")
+                continue
+            if not (math.isfinite(got) and 0 <= got <= 90):
+                ui.say(f"a tilt from horizontal is 0 ... 90 deg, not {got:g}")
+                continue
+            worst = max(worst or 0.0, abs(got - want))
+            break
+        if worst is None:
+            return None
+    if worst is None:
+        return None
+    return math.ceil((worst + PLAY_DEG) * 2) / 2
+
+
 def parse_slip(message: str) -> tuple[str, bool, float]:
     """`[slip left theta:12.34]` -> ('left', False, 12.34); `end` -> True."""
     m = _SLIP_MSG.fullmatch(message)
