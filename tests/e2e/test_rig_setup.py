@@ -222,6 +222,26 @@ def test_flash_rig_sets_and_saves_the_limits(device, console, tmp_path, capsys):
         c.close()
 
 
+def test_flash_rig_with_the_thesis_rig_takes_a_thesis_plan(device, console, tmp_path):
+    """An empty rig file is the thesis rig (omega_max 0.5 rad/s, phi_min 0.5 rad, the thesis' travel):
+    the house's homing vector, made for it, is flashed and fits."""
+    from plancc.device.host import ROOT
+
+    rig = tmp_path / "rig.json"
+    rig.write_text("{}")
+    console.close()
+    plan = ROOT / "tests" / "vectors" / "house-homing-a-left.bin"
+    assert plancc_main(["flash", str(plan), "--port", device.port, "--rig", str(rig), "--quiet"]) == 0
+    c = Console(device.port)
+    c.sync()
+    try:
+        s = c.cmd("set")
+        assert "omega_max 0.500 rad/s" in s and "phi_min 28.65 deg" in s and "right_max 150.00 deg" in s
+        assert "fits yes" in " ".join(c.cmd("plan info"))
+    finally:
+        c.close()
+
+
 def test_flash_rig_refuses_a_plan_that_needs_more(device, console, tmp_path, capsys):
     plan = tmp_path / "plan.bin"
     plan.write_bytes(sample_plan())
