@@ -291,3 +291,20 @@ def test_flash_rig_bad_rig_file(device, tmp_path, capsys):
     assert plancc_main(["flash", str(plan), "--port", device.port, "--rig", str(rig)]) == 2
     assert capsys.readouterr().err.strip() == (f"plancc: error: {rig}: left_palm_deg: must be a [low, high] pair "
                                                f"in degrees: exactly 2 items, got 1")
+
+
+def test_rig_calibrate_palms_that_cannot_go_level(device, console, tmp_path):
+    """A travel that keeps the left palm off horizontal: the slip test cannot
+    start, and says why in one line (exit 4); nothing is written."""
+    assert console.cmd("set left_max 170")[-1] == "ok"
+    console.close()
+    rig = tmp_path / "rig.json"
+    proc = subprocess.run(
+        [sys.executable, "-m", "plancc", "rig", "calibrate", "--port", device.port, "-o", str(rig),
+         "--skip-servos", "--calib-error", "2"],
+        stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 4, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == (
+        f"plancc: error: {device.port}: the palms cannot both go horizontal (jog phi 180 beta 0: error:6): "
+        f"the slip test needs left_max 180 and right_min 0 ('set', docs/console.md)")
+    assert not rig.exists()

@@ -212,13 +212,34 @@ def tilt_of_status(line: str, palm: str) -> float | None:
     return 180.0 - float(m.group(2)) if palm == "left" else float(m.group(3))
 
 
+def level(dev: Device) -> None:
+    """Both palms horizontal, where a slip test starts."""
+    try:
+        move(dev, "jog phi 180 beta 0")
+    except DeviceError as e:
+        if e.code != 6:
+            raise
+        raise DeviceError(dev.port, "the palms cannot both go horizontal (jog phi 180 beta 0: error:6): the "
+                                    "slip test needs left_max 180 and right_min 0 ('set', docs/console.md)",
+                          6) from None
+
+
 def slip_once(dev: Device, ui, palm: str, speed: float | None) -> tuple[bool, float]:
     """One slip test: both palms level, the part put on the palm, the tilt
     until the person's key (or its end). (ended with no key, theta in deg)."""
-    move(dev, "jog phi 180 beta 0")
+    level(dev)
     ui.ask(f"Put the part on the {palm} palm, on the edge it should rest on, half way along it; "
            f"Enter to start the tilt: ")
-    dev.command(f"slip {palm}" + ("" if speed is None else f" {speed:.3f}"))
+    try:
+        dev.command(f"slip {palm}" + ("" if speed is None else f" {speed:.3f}"))
+    except DeviceError as e:
+        if e.code == 1:
+            raise DeviceError(dev.port, "this firmware has no slip test ('slip' is an unknown command): "
+                                        "flash the firmware of this version (README)", 1) from None
+        if e.code == 6:
+            raise DeviceError(dev.port, f"the {palm} palm has no room to tilt (error:6: its travel, or "
+                                        f"phi_min against the other palm; docs/console.md, 'slip')", 6) from None
+        raise
     ui.say("tilting slowly: press Enter the moment the part starts to slide")
     try:
         return _watch_slip(dev, ui, palm)
@@ -274,7 +295,7 @@ def slip_test(dev: Device, ui, runs: int, speed: float | None) -> dict[str, list
             out[palm].append(theta)
             ui.say(f"{palm} run {k}: slid at theta = {theta:.2f} deg, mu = tan(theta) = "
                    f"{math.tan(math.radians(theta)):.4f}")
-    move(dev, "jog phi 180 beta 0")
+    level(dev)
     return out
 
 
