@@ -88,7 +88,8 @@ def write(out: Path, parts: list[Path], default_cache: str | None, default_parts
                     continue
                 goal = f"{g['goal']['name']}:{g['goal']['palm']}"
                 f = d / f"{g['goal']['name']}-{g['goal']['palm']}.bin"
-                rc, _ = _plancc(["compile", str(part), "--goal", goal, "-o", str(f), *extra])
+                # the plan itself: certification (a calibrated plan's default) writes it or not
+                rc, _ = _plancc(["compile", str(part), "--goal", goal, "-o", str(f), "--uncertified", *extra])
                 if rc != 0:
                     print(f"plan_identity: {part.name} {tag} {goal}: plancc exited {rc}", file=sys.stderr)
                     return 1

@@ -174,7 +174,9 @@ def main() -> int:
                                   calibration_summary(cal_file) if cal_file else None))
             for g in goals:
                 plan = out / f"{stem}-{model}-{g.replace(':', '-')}.bin"
-                r = run(plancc() + ["compile", part, "--model", model, "--goal", g, "-o", str(plan), "--json"] + extra)
+                # verified below with its own trials; certification is not this table's
+                r = run(plancc() + ["compile", part, "--model", model, "--goal", g, "-o", str(plan), "--json",
+                                    "--uncertified"] + extra)
                 if r.returncode != 0:
                     raise SystemExit(f"results: compile {part} {g}: {r.stderr.strip()}")
                 info = json.loads(r.stdout)

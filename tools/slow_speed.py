@@ -87,7 +87,7 @@ def verify_pair(path: str, part, goal, mu, slow: float, trials: int, out: Path) 
     cells = []
     for tag, extra in (("fast", []), ("slow", ["--calib-slow", str(slow)])):
         plan = out / f"{Path(path).stem}-{goal.edge}{goal.palm}-{tag}.bin"
-        info = json.loads(plancc("compile", path, "--goal", name, "-o", str(plan), "--json", *sym, *extra).stdout)
+        info = json.loads(plancc("compile", path, "--goal", name, "-o", str(plan), "--json", "--uncertified", *sym, *extra).stdout)
         rep = out / f"{plan.stem}-verify.json"
         plancc("verify", path, str(plan), "--calibration", info["calibration_file"], "--trials", str(trials),
                "--seed", "1", "--mu", f"{mu[0]:g}..{mu[1]:g}", "--calib-error", "5", "--json", "--quiet",

@@ -379,7 +379,7 @@ def test_compile_calibrated_rectangle_then_from_cache(tmp_path, monkeypatch, cap
     plan = tmp_path / "r.bin"
     capsys.readouterr()
     assert main(["compile", str(RECT), "--model", "calibrated", "--modulo-symmetry", "--goal", goal,
-                 "-o", str(plan), "--json"] + COARSE) == 0
+                 "-o", str(plan), "--json", "--uncertified"] + COARSE) == 0
     info = json.loads(capsys.readouterr().out)
     assert Path(info["calibration_file"]) == files[0]
     vrep = tmp_path / "v.json"

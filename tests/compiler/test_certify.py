@@ -237,3 +237,78 @@ def test_verify_certify_refuses_the_sweep(capsys, fake_engine):
     fake_engine(plan, 1.0)
     code, out, err = run_cli(capsys, ROOT / "parts/rectangle-3x2.json", plan, "--certify", "--calib-sweep")
     assert code == 2 and "--calib-sweep" in err and len(err.strip().splitlines()) == 1
+
+
+# ---------------------------------------------------------------- plancc compile: certification
+
+@pytest.fixture
+def compile_engine(monkeypatch, tmp_path):
+    """The engine plancc compile's certification runs on: a FakeEngine with
+    goal and mu_fail set by the test; an empty cache of its own."""
+    import plancc.sim.engine as engine_mod
+
+    monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path / "cache"))
+    made = {}
+    real = engine_mod.engine_named
+
+    def named(name=None):
+        return made.get("engine") or real(name)
+
+    monkeypatch.setattr(engine_mod, "engine_named", named)
+
+    def arm(goal, mu_fail):
+        from plancc.model.states import State
+
+        made["engine"] = FakeEngine(State(*goal), mu_fail)
+        return made["engine"]
+
+    return arm
+
+
+def compile_cli(capsys, *argv):
+    from plancc.cli.main import main
+
+    code = main(["compile", *[str(a) for a in argv]])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+HOUSE_THESIS = [ROOT / "parts/house.json", "--model", "thesis", "--goal", "a:left", "--jobs", "1", "--quiet"]
+
+
+def test_compile_certifies_and_caches_the_certificate(capsys, compile_engine, tmp_path):
+    eng = compile_engine((0, "left"), 1.0)
+    out_file = tmp_path / "p.bin"
+    code, out, err = compile_cli(capsys, *HOUSE_THESIS, "--certify", "-o", out_file, "--json")
+    assert code == 0, err
+    c = json.loads(out)["certificate"]
+    assert (c["certified"], c["trials"], c["successes"], c["starts"]) == (True, 400, 400, "both")
+    assert c["mu"] == [0.1, 0.2] and c["restitution"] == [0.0, 0.3] and c["calib_error_deg"] == 5.0
+    assert out_file.exists() and eng.calls == 400
+    # warm: the same plan, uncertainty, engine and seed: the cached certificate, no trial
+    code, out, err = compile_cli(capsys, *HOUSE_THESIS, "--certify", "-o", out_file)
+    assert code == 0 and eng.calls == 400
+    assert "certified: 400/400 successes" in out
+    # another seed is another certification
+    code, out, err = compile_cli(capsys, *HOUSE_THESIS, "--certify", "--certify-seed", "1", "-o", out_file)
+    assert code == 0 and eng.calls == 800
+
+
+def test_compile_does_not_write_an_uncertified_plan(capsys, compile_engine, tmp_path):
+    eng = compile_engine((0, "left"), 0.17)
+    out_file = tmp_path / "p.bin"
+    code, out, err = compile_cli(capsys, *HOUSE_THESIS, "--certify", "-o", out_file)
+    assert code == 3 and not out_file.exists() and out == ""
+    (line,) = err.strip().splitlines()
+    assert "not certified" in line and "--uncertified" in line and "/100 successes" in line
+    assert eng.calls == 100
+    code, out, err = compile_cli(capsys, *HOUSE_THESIS, "--uncertified", "-o", out_file, "--json")
+    assert code == 0 and out_file.exists() and json.loads(out)["certificate"] is None and eng.calls == 100
+    code, out, err = compile_cli(capsys, *HOUSE_THESIS, "--uncertified", "--certify")
+    assert code == 2 and "exclude each other" in err
+
+
+def test_compile_all_goals_lists_candidates_unless_asked_to_certify(capsys, compile_engine):
+    eng = compile_engine((0, "left"), 1.0)
+    code, out, err = compile_cli(capsys, ROOT / "parts/house.json", "--model", "thesis", "--all-goals", "--quiet")
+    assert code == 0 and eng.calls == 0 and "not certified" in out

@@ -135,15 +135,22 @@ def test_a_start_that_does_not_fit_is_a_value_error_as_in_pymunk(house):
 
 
 @needs_native
-def test_a_failed_check_inside_chipmunk_is_a_lost_trial_not_an_abort(house, monkeypatch):
+def test_a_failed_check_inside_chipmunk_runs_the_trial_again_on_pymunk(house, monkeypatch):
     if not native.catches_chipmunk_checks():
         pytest.skip("a Chipmunk compiled with NDEBUG: no debug checks to catch")
     msg = native.failed_check_message()
     assert "Mass must be positive" in msg and "\n" not in msg
     geom, rig = house
-    monkeypatch.setattr(native, "run_batch", lambda text: [{"kind": "failed", "error": msg}])
-    with pytest.raises(RuntimeError, match="native engine: Chipmunk check failed"):
-        native.simulate(geom, rig, level(LEFT), State(0, LEFT), Physics(0.2, 0.1))
+    ok = native.run_batch(native.batch_text(geom, rig, level(LEFT), [(State(0, LEFT), Physics(0.2, 0.1))]))
+    # the first of two trials fails a check: it runs again on pymunk, the second is the engine's
+    monkeypatch.setattr(native, "run_batch", lambda text: [{"kind": "failed", "error": msg}] + ok)
+    monkeypatch.setattr(native, "FALLBACKS", [])
+    out = native.simulate_batch(geom, rig, level(LEFT), [(State(1, LEFT), Physics(0.2, 0.1)),
+                                                         (State(0, LEFT), Physics(0.2, 0.1))])
+    ref = simulate(geom, rig, level(LEFT), State(1, LEFT), Physics(0.2, 0.1))
+    assert (out[0].kind, out[0].state, out[0].t_end) == (ref.kind, ref.state, ref.t_end)
+    assert out[1].state == State(0, LEFT)
+    assert len(native.FALLBACKS) == 1 and "Chipmunk check failed" in native.FALLBACKS[0]
 
 
 # ---------------------------------------------------------------- bad batches

@@ -1,5 +1,5 @@
 """End to end on the host build (a pty): the firmware cannot hurt the rig
-(issue 17). Raw pulses inside the limits and ramped, the rig's floors,
+(the firmware's safety rules, docs/firmware.md). Raw pulses inside the limits and ramped, the rig's floors,
 no settings writes while moving, no pulses after a reset until `home` or
 `run`, the reset cause and the alarms, lost settings said in words, a v1
 record migrated, late ticks stopping the motion, the move-done messages,

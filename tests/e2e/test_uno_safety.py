@@ -1,5 +1,5 @@
 """End to end on the real AVR firmware in simavr (tools/simavr/uno_sim.c):
-what issue 17 asked of the Uno. A watchdog reset (the firmware's kicks
+what the firmware's safety rules ask of the Uno. A watchdog reset (the firmware's kicks
 taken away, simavr's watchdog model resets it) and a DTR-style external
 reset mid-run raise an alarm and leave pins 9/10 without pulses; with the
 EEPROM's real write time modelled (3.4 ms a byte) a run goes on frame by

@@ -11,7 +11,7 @@ from plancc import api
 from plancc.cli.args import add_engine_option, int_type, nonnegative_number, range_type
 from plancc.cli.output import write_file
 from plancc.cli.progress import calibration_progress
-from plancc.errors import ArgumentError
+from plancc.errors import ArgumentError, UnreachableGoal
 from plancc.planning.models import MODELS
 
 
@@ -44,6 +44,85 @@ def add_calibration_options(c) -> None:
     g.add_argument("--no-cache", action="store_true",
                    help="rebuild the calibration even if a cached one fits (and do not store it)")
     add_engine_option(g)
+
+
+def add_certification_options(c) -> None:
+    """The options of whole-plan certification (docs/planning.md, "Certification")."""
+    from plancc.verify.certify import MAX_TRIALS
+
+    g = c.add_argument_group("certification (docs/planning.md, \"Certification\")")
+    g.add_argument("--uncertified", action="store_true",
+                   help="write the plan without certifying it (a calibrated plan is certified by default)")
+    g.add_argument("--certify", action="store_true",
+                   help="certify a plan of the thesis or robust model too; with --all-goals, every plan")
+    g.add_argument("--certify-trials", type=int_type(1, 1_000_000, "--certify-trials"), default=MAX_TRIALS,
+                   metavar="N", help=f"the most trials a certification runs (default {MAX_TRIALS})")
+    g.add_argument("--certify-seed", type=int_type(0, 2**63 - 1, "--certify-seed"), default=0, metavar="S",
+                   help="seed of the certification's trials (default 0)")
+
+
+def wants_certificate(args) -> bool:
+    if args.uncertified and args.certify:
+        raise ArgumentError("plancc compile", "--uncertified", "and --certify exclude each other")
+    if args.uncertified:
+        return False
+    return args.certify or (MODELS[args.model].uses_calibration and not args.all_goals)
+
+
+def certify_of(args, part, planner, res, start):
+    """(planner, result, certificate, rounds) of the certification loop
+    (plancc.certification.run.certify_goal) of the plan of `res`, with
+    progress and a line per round that plans again; result None when no
+    plan is left."""
+    import sys
+
+    from plancc.certification.run import certify_goal
+    from plancc.cli.progress import Progress
+    from plancc.sim.engine import engine_named
+
+    names = part.geometry.edge_names
+    label = f"{part.name}: certifying {res.goal.label(names)}"
+    bars = []
+
+    def progress_of(i):
+        if bars:
+            bars[-1].finish()
+        bars.append(Progress(args.certify_trials, enabled=not args.quiet,
+                             label=label if i == 0 else f"{label} (plan {i + 1})"))
+        return bars[-1]
+
+    planner2, rounds = certify_goal(part, planner.rig, planner, res, engine_named(args.engine), start=start,
+                                    progress_of=progress_of, seed=args.certify_seed, jobs=args.jobs,
+                                    scheduler=args.scheduler, max_trials=args.certify_trials,
+                                    use_cache=not args.no_cache)
+    if bars:
+        bars[-1].finish()
+    if not args.quiet:
+        for r in rounds[:-1]:
+            if r.result is not None and not r.certificate.certified and r.marks:
+                sys.stderr.write(f"plancc: {part.name}: {res.goal.label(names)}: not certified "
+                                 f"({r.certificate.successes}/{r.certificate.trials}); {len(r.marks)} "
+                                 f"failed trials marked their cells uncertain; planning again\n")
+    last = rounds[-1]
+    if last.result is None:
+        return planner2, None, rounds[-2].certificate, rounds
+    return planner2, last.result, last.certificate, rounds
+
+
+def not_certified_reason(args, part, goal, cert, rounds) -> str:
+    tries = sum(r.result is not None for r in rounds)
+    again = (f" (after {tries} plans, each planned again without the cells its failed trials passed)"
+             if tries > 1 else "")
+    left = "; then no plan was left" if rounds[-1].result is None else ""
+    return (f"{args.part}: the plan to {goal.label(part.geometry.edge_names)} is not certified: "
+            f"{certificate_text(cert)}{again}{left}; --uncertified writes the first plan without certifying")
+
+
+def certificate_text(c) -> str:
+    return (f"{c.successes}/{c.trials} successes, Wilson 95% lower bound {100 * c.lower:.1f}% "
+            f"{'>=' if c.certified else '<'} {100 * c.target:.0f}% (mu {c.mu[0]:g}..{c.mu[1]:g}, "
+            f"e {c.restitution[0]:g}..{c.restitution[1]:g}, +-{c.calib_error_deg:g} deg per servo, "
+            f"starts {c.starts}, {c.engine} engine, seed {c.seed})")
 
 
 def uncertainty_of(args, mu_max: float):
@@ -87,6 +166,7 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("-q", "--quiet", action="store_true", help="no progress on standard error")
     add_calibration_options(c)
+    add_certification_options(c)
     c.set_defaults(run=run_compile)
     return c
 
@@ -183,9 +263,23 @@ def run_compile(args) -> int:
     start = None if args.start == "unknown" else api.parse_state(part, args.start, "--start")
 
     if args.all_goals:
+        certify = wants_certificate(args)
         results = [planner.plan(g, start) for g in planner.rests]
+        certs = {}
+        for i, r in enumerate(results):
+            if certify and r.reachable:
+                _p, got, c, _rounds = certify_of(args, part, planner, r, start)
+                certs[r.goal] = c
+                if got is not None and c.certified:
+                    results[i] = got
+        goals = []
+        for r in results:
+            d = result_json(part, planner, r)
+            if r.reachable:
+                d["certificate"] = certs[r.goal].as_json() if r.goal in certs else None
+            goals.append(d)
         doc = {"part": part.name, "model": args.model, "mu_max": planner.mu_max,
-               "restitution": planner.e, "goals": [result_json(part, planner, r) for r in results],
+               "restitution": planner.e, "goals": goals,
                "reachable": sum(r.reachable for r in results), "total": len(results)}
         if args.report:
             write_file(args.report, json.dumps(doc, indent=1) + "\n")
@@ -195,18 +289,36 @@ def run_compile(args) -> int:
             print(f"{part.name}: plans for {doc['reachable']} of {doc['total']} goals "
                   f"(model {args.model}, mu_max {planner.mu_max:g}, e {planner.e:g})")
             for r in results:
-                print("  " + _summary_line(part, r))
+                line = _summary_line(part, r)
+                if r.goal in certs:
+                    c = certs[r.goal]
+                    line += (f"; {'certified' if c.certified else 'NOT certified'} "
+                             f"{c.successes}/{c.trials} (lower bound {100 * c.lower:.1f}%)")
+                print("  " + line)
+            if not certify:
+                print("  (candidates, not certified: --certify certifies each, or compile one goal)")
         return 0
 
+    certify = wants_certificate(args)
     res = api.plan_goal(planner, part, args.goal, start)
+    cert = None
+    if certify:
+        planner, got, cert, rounds = certify_of(args, part, planner, res, start)
+        if got is None or not cert.certified:
+            raise UnreachableGoal(not_certified_reason(args, part, res.goal, cert, rounds))
+        res = got
     data = encode_plan(res.plan)
     if args.output:
         write_file(args.output, data, "wb")
     if args.json:
-        print(json.dumps(result_json(part, planner, res), indent=1))
+        doc = result_json(part, planner, res)
+        doc["certificate"] = cert.as_json() if cert is not None else None
+        print(json.dumps(doc, indent=1))
     else:
         where = f" -> {args.output}" if args.output else " (not written: no -o)"
         print(f"{part.name}: {_summary_line(part, res).strip()}; {len(data)} bytes, "
               f"id 0x{plan_id(data):08X}{where}")
+        print(f"  {'certified' if cert is not None else 'not certified (--uncertified)' if args.uncertified else 'not certified'}"
+              + (f": {certificate_text(cert)}" if cert is not None else ""))
     return 0
 

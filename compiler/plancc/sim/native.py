@@ -175,8 +175,9 @@ def simulate_batch(geom: PartGeometry, rig: Rig, samples, trials: Sequence[tuple
                    record: bool = False, record_every: float = 0.02) -> list[Outcome | Exception]:
     """Trials (start, physics) on the same part, rig and samples, in one call:
     an Outcome for each, or (not raised) a ValueError where the start pose
-    does not fit, a RuntimeError where a check inside Chipmunk failed. A bad
-    batch raises ValueError before any trial runs."""
+    does not fit. A trial in which a check inside Chipmunk failed runs again
+    on pymunk (plancc.sim.runner; counted in FALLBACKS). A bad batch raises
+    ValueError before any trial runs."""
     samples = np.asarray(samples, dtype=float)
     errors: dict[int, ValueError] = {}
     kept = []
@@ -190,7 +191,23 @@ def simulate_batch(geom: PartGeometry, rig: Rig, samples, trials: Sequence[tuple
         kept.append((s, p))
     got = iter([_outcome(r) for r in run_batch(batch_text(geom, rig, samples, kept, record, record_every))]
                if kept or not trials else [])
-    return [errors[i] if i in errors else next(got) for i in range(len(trials))]
+    out = [errors[i] if i in errors else next(got) for i in range(len(trials))]
+    for i, o in enumerate(out):
+        if isinstance(o, RuntimeError):
+            # a check inside Debian's debug build of Chipmunk failed (seen: "EPA vertexes
+            # are the same", about once in 10^4 trials): the trial runs again on pymunk,
+            # the reference (whose NDEBUG build has no such check), not lost
+            s, p = trials[i]
+            FALLBACKS.append(str(o))
+            try:
+                out[i] = runner.simulate(geom, rig, samples, s, p, record=record, record_every=record_every)
+            except ValueError as e:
+                out[i] = e
+    return out
+
+
+# the failed checks whose trials ran again on pymunk, in this process (simulate_batch)
+FALLBACKS: list[str] = []
 
 
 def simulate(geom: PartGeometry, rig: Rig, samples, start: State, physics: Physics, *,
