@@ -10,7 +10,7 @@ import re
 from pathlib import Path
 
 from plancc.cli.main import main
-from plancc.cli.progress import Progress, duration_text
+from plancc.cli.progress import Progress, calibration_progress, duration_text
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -45,6 +45,17 @@ def test_timed_lines_when_not_a_terminal():
     assert lines[-1] == "part: calibrating (coarse grid): 100% (100/100 openings)"
 
 
+def test_the_calibration_shows_trials():
+    clock, out = Clock(), io.StringIO()
+    p = calibration_progress("part: calibrating", trials_per_opening=12, stream=out, clock=clock)
+    for k in range(1, 101):
+        clock.t = 0.2 * k            # 5 openings, 60 trials a second
+        p(k, 100, "coarse grid")
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "part: calibrating (coarse grid): 26% (312/1200 trials), 62.4 trials/s, 14 s left"
+    assert lines[-1] == "part: calibrating (coarse grid): 100% (1200/1200 trials)"
+
+
 def test_a_new_phase_counts_again_and_its_total_holds():
     clock, out = Clock(), Tty()
     p = Progress(stream=out, label="c", unit="openings", plain="timed", clock=clock)
@@ -77,7 +88,7 @@ def test_a_calibrating_compile_reports_progress_into_a_file(tmp_path, monkeypatc
     assert main(args) == 0
     out, err = capsys.readouterr()
     json.loads(out)
-    assert re.search(r"^triangle: calibrating \(coarse grid\): 100% \(\d+/\d+ openings\)$", err, re.M), err
+    assert re.search(r"^triangle: calibrating \(coarse grid\): 100% \(\d+/\d+ trials\)$", err, re.M), err
     # --quiet: nothing on stderr (the table is cached now: calibrate afresh)
     assert main(args + ["--no-cache", "--quiet"]) == 0
     assert capsys.readouterr().err == ""

@@ -183,7 +183,8 @@ def planner_of(args):
     planner = api.make_planner(part, rig, mu_max, args.model, restitution=args.restitution,
                                settle=args.settle, modulo_symmetry=not args.exact_orientation,
                                uncertainty=unc, jobs=args.jobs,
-                               progress=calibration_progress(f"{part.name}: calibrating", enabled=not args.quiet),
+                               progress=calibration_progress(f"{part.name}: calibrating", enabled=not args.quiet,
+                                                             trials_per_opening=unc.trials if unc else None),
                                use_cache=not args.no_cache, scheduler=args.scheduler, engine=args.engine)
     return part, planner
 

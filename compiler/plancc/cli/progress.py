@@ -132,7 +132,24 @@ class Progress:
         self.stream.flush()
 
 
-def calibration_progress(label: str, enabled: bool = True) -> Progress:
-    """The calibration's display: openings simulated per phase of the
-    adaptive sampling; plain lines every few seconds when not a terminal."""
-    return Progress(label=label, unit="openings", plain="timed", enabled=enabled)
+class ScaledProgress(Progress):
+    """A Progress told its counts in one unit and showing them in another:
+    `scale` of the shown per one told (a calibration's openings, shown as
+    its trials)."""
+
+    def __init__(self, scale: int, **kw):
+        super().__init__(**kw)
+        self.scale = int(scale)
+
+    def __call__(self, done_in_run: int, total: int | None = None, phase: str | None = None) -> None:
+        super().__call__(done_in_run * self.scale, None if total is None else total * self.scale, phase)
+
+
+def calibration_progress(label: str, enabled: bool = True, trials_per_opening: int | None = None,
+                         **kw) -> Progress:
+    """The calibration's display per phase of the adaptive sampling: the
+    trials simulated (`trials_per_opening` per opening), or the openings
+    when that is not given; plain lines every few seconds when not a terminal."""
+    if trials_per_opening:
+        return ScaledProgress(trials_per_opening, label=label, unit="trials", plain="timed", enabled=enabled, **kw)
+    return Progress(label=label, unit="openings", plain="timed", enabled=enabled, **kw)
