@@ -80,3 +80,50 @@ def test_a_part_on_the_other_palm_is_not_marked():
     # the same trial from a:left is marked
     p, r = trial(3, (A_L, A_L, A_L, D_R, D_R, D_R, D_R), D_R)
     assert failure_marks(plan, setup, [p], [r], table()) == [Mark(A_L, "cw", 4, "3:right")]
+
+
+# ---------------------------------------------------------------- the loop (certify_goal), scripted
+
+def test_certify_goal_plans_again_on_the_marked_table(monkeypatch):
+    """Round 1 is not certified and marks the first motion's cell of the
+    plan; the goal is planned again on a table with that cell marked, and
+    round 2's plan, certified, is the answer."""
+    from pathlib import Path
+
+    from plancc import api
+    from plancc.certification import run
+    from plancc.verify.certify import certificate
+
+    root = Path(__file__).resolve().parents[2]
+    part, rig, mu_max = api.load_inputs(root / "parts/rectangle-3x2.json")
+    unc = api.make_uncertainty(mu_max, calib_error_deg=2.0, trials=3, coarse_deg=20.0, fine_deg=5.0)
+    planner = api.make_planner(part, rig, mu_max, "calibrated", uncertainty=unc, jobs=1, use_cache=False)
+    res = next(r for r in (planner.plan(g) for g in planner.rests) if r.reachable)
+    first = res.steps[0]
+    s0 = min(x for x in first.before if x.palm == ("left" if first.window.direction == "cw" else "right"))
+    mark = Mark(s0, first.window.direction, planner.calibration.index(first.window.phi), "fell_off")
+    seen = []
+
+    def fake(part_, rig_, pl, r, backend, **kw):
+        seen.append((pl, r))
+        ok = len(seen) > 1
+        c = certificate(400 if ok else 90, 400 if ok else 100, mu=(0.1, 0.2), restitution=(0, 0.3),
+                        calib_error_deg=2.0, starts="both", engine="fake", seed=0)
+        return c, ([] if ok else [mark]), False
+
+    monkeypatch.setattr(run, "certify_result", fake)
+    final_planner, rounds = run.certify_goal(part, rig, planner, res, backend=None)
+    assert len(rounds) == 2 and not rounds[0].certificate.certified and rounds[1].certificate.certified
+    assert rounds[0].result is res and rounds[0].marks == [mark]
+    # round 2 planned on a table with the mark, the original table untouched
+    assert final_planner is seen[1][0] and final_planner is not planner
+    cell = final_planner.calibration.cells[(s0, mark.direction)][mark.j]
+    assert cell.counts.get("fell_off") == 1 and final_planner.calibration.action(s0, mark.direction, mark.j) is None
+    assert planner.calibration.action(s0, mark.direction, mark.j) is not None
+    new = rounds[1].result
+    assert new.reachable and new.goal == res.goal
+    # the new plan does not make the marked motion from s0 at that opening
+    for st in new.steps:
+        w = st.window
+        if s0 in st.before and w.direction == mark.direction:
+            assert final_planner.calibration.index(w.phi) != mark.j
