@@ -142,13 +142,15 @@ class Round(NamedTuple):
 
 
 def certify_goal(part, rig, planner, res, backend, *, start=None, max_rounds: int = MAX_ROUNDS,
-                 progress_of: Callable[[int], Callable] | None = None, **kw) -> tuple[object, list]:
+                 progress_of: Callable[[int], Callable] | None = None,
+                 on_round: Callable[[Round], None] | None = None, **kw) -> tuple[object, list]:
     """Certify the plan of `res`; while it is not certified and the failed
     trials marked cells of the calibration table, plan again on the marked
     table (at most `max_rounds` times). Returns (the planner of the last
     plan, its Rounds); the last Round's certificate is the verdict, and a
     last Round with result None (no plan left) says why in `marks`.
-    `progress_of(i)`: the progress callback of round i. `kw`: certify_result's."""
+    `progress_of(i)`: the progress callback of round i; `on_round(r)` is
+    called with each Round once certified. `kw`: certify_result's."""
     from plancc.planning.planner import Planner
 
     rounds: list[Round] = []
@@ -158,6 +160,8 @@ def certify_goal(part, rig, planner, res, backend, *, start=None, max_rounds: in
         cert, marks, _ = certify_result(part, rig, cur_planner, cur, backend,
                                         progress=progress_of(i) if progress_of else None, **kw)
         rounds.append(Round(cur, cert, marks))
+        if on_round:
+            on_round(rounds[-1])
         new = [m for m in marks if table is not None]
         if cert.certified or i == max_rounds or not new:
             break

@@ -76,7 +76,7 @@ def certify_of(args, part, planner, res, start):
     plan is left."""
     import sys
 
-    from plancc.certification.run import certify_goal
+    from plancc.certification.run import MAX_ROUNDS, certify_goal
     from plancc.cli.progress import Progress
     from plancc.sim.engine import engine_named
 
@@ -85,24 +85,25 @@ def certify_of(args, part, planner, res, start):
     bars = []
 
     def progress_of(i):
-        if bars:
-            bars[-1].finish()
         bars.append(Progress(args.certify_trials, enabled=not args.quiet,
                              label=label if i == 0 else f"{label} (plan {i + 1})"))
         return bars[-1]
 
+    def on_round(r):
+        if bars:
+            bars[-1].finish()
+            if getattr(bars[-1], "tty", False) and bars[-1].last is not None:
+                sys.stderr.write("\n")   # below the bar, not over it
+        if not args.quiet and not r.certificate.certified:
+            what = (f"{len(r.marks)} failed trials mark the cells they passed; planning again (at most "
+                    f"{MAX_ROUNDS} times)" if r.marks else "no failed trial can be put on a cell")
+            sys.stderr.write(f"plancc: {part.name}: {res.goal.label(names)}: not certified "
+                             f"({r.certificate.successes}/{r.certificate.trials}); {what}\n")
+
     planner2, rounds = certify_goal(part, planner.rig, planner, res, engine_named(args.engine), start=start,
-                                    progress_of=progress_of, seed=args.certify_seed, jobs=args.jobs,
-                                    scheduler=args.scheduler, max_trials=args.certify_trials,
+                                    progress_of=progress_of, on_round=on_round, seed=args.certify_seed,
+                                    jobs=args.jobs, scheduler=args.scheduler, max_trials=args.certify_trials,
                                     use_cache=not args.no_cache)
-    if bars:
-        bars[-1].finish()
-    if not args.quiet:
-        for r in rounds[:-1]:
-            if r.result is not None and not r.certificate.certified and r.marks:
-                sys.stderr.write(f"plancc: {part.name}: {res.goal.label(names)}: not certified "
-                                 f"({r.certificate.successes}/{r.certificate.trials}); {len(r.marks)} "
-                                 f"failed trials marked their cells uncertain; planning again\n")
     last = rounds[-1]
     if last.result is None:
         return planner2, None, rounds[-2].certificate, rounds
