@@ -2,10 +2,15 @@
 """Write the shared test vectors in tests/vectors/ (tests/vectors/README.md).
 
 For each case: compile the plan with the real compiler (`plancc.planning.planner`),
-write NAME.bin, NAME.json (what `plancc show --json` prints) and NAME.csv
-(what `plancc trajectory --rate 50 --csv` prints). Deterministic: the same
-code gives the same bytes, and tests/compiler/test_vectors.py checks that
-the committed files are what this script makes now.
+write NAME.bin (plan.bin version 1, as the compiler wrote before version 2:
+the model only as the thesis flag, no uncertainty), NAME-v2.bin (the same
+plan as the compiler writes it now, version 2), each with NAME[-v2].json
+(what `plancc show --json` prints) and NAME[-v2].csv (what `plancc
+trajectory --rate 50 --csv` prints); and one v2 plan with a certificate
+set through `plancc.formats.planfile.certify` (made-up figures: no
+certification ran). Deterministic: the same code gives the same bytes, and
+tests/compiler/test_vectors.py checks that the committed files are what
+this script makes now.
 
     .venv/bin/python tools/make_vectors.py            # rewrite tests/vectors/
     .venv/bin/python tools/make_vectors.py --check    # exit 1 if out of date
@@ -24,7 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 from plancc.plan.describe import show_json  # noqa: E402
 from plancc.formats.partfile import load_part, parse_state  # noqa: E402
-from plancc.formats.planfile import encode_plan, plan_id  # noqa: E402
+from plancc.formats.planfile import certify, decode_plan, encode_plan, plan_id  # noqa: E402
+from plancc.formats.planmeta import Certificate  # noqa: E402
 from plancc.planning.planner import Planner, PlanOptions  # noqa: E402
 from plancc.model.rig import THESIS_RIG  # noqa: E402
 from plancc.plan.trajectory import sample  # noqa: E402
@@ -39,9 +45,21 @@ CASES = {
     # a settling dwell at the loading pose: a first step of length 0 (MOVE)
     "rectangle-homing-settle": ("parts/rectangle-3x2.json", "robust", "a:left", None, True, {"settle": 1.5}),
 }
+# name: (the v2 case it certifies, its certificate: made up, for the readers' tests)
+CERTIFIED = {
+    "house-known-a-to-e-v2-certified": ("house-known-a-to-e",
+                                        Certificate(trials=100000, successes=99874, wilson_lower=0.9985,
+                                                    engine="native", seed=1)),
+}
 
 
-def build(name: str):
+def names() -> list[str]:
+    """Every vector's name: each case in v1 and v2, and the certified ones."""
+    return [n for c in CASES for n in (c, f"{c}-v2")] + list(CERTIFIED)
+
+
+def compile_case(name: str) -> bytes:
+    """The v2 plan.bin of a case, as the compiler writes it."""
     path, model, goal, start, modulo, *more = CASES[name]
     part = load_part(ROOT / path)
     opts = PlanOptions.thesis() if model == "thesis" else PlanOptions()
@@ -54,8 +72,23 @@ def build(name: str):
     res = p.plan(g, s)
     if not res.reachable:
         raise SystemExit(f"make_vectors: {name}: no plan: {res.reason}")
-    data = encode_plan(res.plan)
-    from plancc.formats.planfile import decode_plan
+    return encode_plan(res.plan)
+
+
+def vector_bytes(name: str) -> bytes:
+    if name in CERTIFIED:
+        case, cert = CERTIFIED[name]
+        return certify(compile_case(case), cert, name)
+    if name.endswith("-v2"):
+        return compile_case(name[:-3])
+    plan = decode_plan(compile_case(name), name)
+    # version 1: the model only as flag bit 1 (thesis), no uncertainty, no certificate
+    return encode_plan(replace(plan, version=1, model="thesis" if plan.thesis_model else None,
+                               uncertainty=None, certificate=None))
+
+
+def build(name: str):
+    data = vector_bytes(name)
     plan = decode_plan(data, name)
     doc = show_json(plan, plan_id(data))
     rows = sample(plan, RATE)
@@ -66,7 +99,7 @@ def build(name: str):
 
 def write(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    for name in CASES:
+    for name in names():
         data, doc, csv = build(name)
         (out / f"{name}.bin").write_bytes(data)
         (out / f"{name}.json").write_text(doc)

@@ -14,7 +14,8 @@ from plancc.cli.main import Parser
 from plancc.cli.show import add_show_parser, add_trajectory_parser
 from plancc.plan.describe import show_rows
 from plancc.errors import EXIT_BAD_INPUT, ArgumentError, PlanccError, PlanError
-from plancc.formats.planfile import Plan, Step, decode_plan, encode_plan, plan_id, read_plan
+from plancc.formats.planfile import Plan, Step, certify, decode_plan, encode_plan, plan_id, read_plan
+from plancc.formats.planmeta import Certificate, PlanUncertainty
 from plancc.model.states import State
 
 PI = math.pi
@@ -81,7 +82,8 @@ def test_show_json(capsys, plan_file):
     assert code == 0
     doc = json.loads(out)
     plan = read_plan(plan_file)
-    assert doc["version"] == 1 and doc["start"] == "3:left" and doc["goal"] == "4:left"
+    assert doc["version"] == 2 and doc["start"] == "3:left" and doc["goal"] == "4:left"
+    assert (doc["model"], doc["uncertainty"], doc["certificate"]) == (None, None, None)
     assert doc["flags"] == {"value": 0, "unknown_start": False, "thesis_model": False, "sliding_transfer": False}
     assert doc["plan_id"] == f"0x{plan_id(plan_file.read_bytes()):08X}"
     assert doc["fingerprint"] == "0xF2D81769" and doc["edge_count"] == 5
@@ -94,12 +96,40 @@ def test_show_json(capsys, plan_file):
 
 def test_show_unknown_start_and_flags(capsys, tmp_path):
     f = tmp_path / "h.bin"
-    f.write_bytes(encode_plan(make_plan(start=None, thesis_model=True, sliding_transfer=True)))
+    f.write_bytes(encode_plan(make_plan(start=None, thesis_model=True, sliding_transfer=True,
+                                        uncertainty=PlanUncertainty((0.0, 0.2), (0.1, 0.1), (0.0, 0.0)))))
     code, out, _ = run(capsys, "show", f)
     assert code == 0 and "start unknown" in out and "flags 0x07" in out
     code, out, _ = run(capsys, "show", f, "--json")
     doc = json.loads(out)
     assert doc["start"] is None and doc["flags"]["value"] == 7 and doc["flags"]["thesis_model"]
+    assert doc["model"] == "thesis"
+
+
+def test_show_prints_the_model_the_ranges_and_the_certificate(capsys, tmp_path):
+    f = tmp_path / "c.bin"
+    plan = make_plan(model="calibrated", uncertainty=PlanUncertainty((0.1, 0.2), (0.0, 0.3), (5.0, 4.5)))
+    f.write_bytes(encode_plan(plan))
+    code, out, _ = run(capsys, "show", f)
+    assert code == 0
+    assert "model calibrated; made for: mu 0.1..0.2, restitution 0..0.3, servo error left ±5 deg, right ±4.5 deg" in out
+    assert "certificate: not certified" in out
+    f.write_bytes(certify(f.read_bytes(), Certificate(2000, 1990, 0.9908, "native", 7)))
+    code, out, _ = run(capsys, "show", f)
+    assert "certificate: 1990 of 2000 trials reached the goal, Wilson 95 % lower bound 0.9908; engine native, seed 7" in out
+    doc = json.loads(run(capsys, "show", f, "--json")[1])
+    assert doc["certificate"] == {"trials": 2000, "successes": 1990, "wilson_lower": 0.9908, "engine": "native",
+                                  "seed": 7}
+    assert doc["uncertainty"] == {"mu": [0.1, 0.2], "restitution": [0.0, 0.3], "servo_error_deg": [5.0, 4.5]}
+
+
+def test_show_of_a_v1_plan_says_what_v1_knows(capsys, tmp_path):
+    f = tmp_path / "v1.bin"
+    f.write_bytes(encode_plan(make_plan(version=1, thesis_model=True)))
+    code, out, _ = run(capsys, "show", f)
+    assert code == 0 and out.startswith("plan.bin version 1,")
+    assert "model thesis; made for: not recorded (a version 1 plan: mu_max 0.2, restitution e 0.1)" in out
+    assert "certificate: none (a version 1 plan)" in out
 
 
 def test_show_rows():

@@ -1,5 +1,6 @@
-"""plan.bin v1 (docs/plan-format.md): round trips, sizes, the worked example
-of the doc, CRC and truncation, and one test per validation error.
+"""plan.bin v1 and v2 (docs/plan-format.md): round trips, sizes, the worked
+examples of the doc, CRC and truncation, and one test per validation error
+(v2's own fields in test_planfile_v2.py).
 
 Bad files are built with an independent packer (`pack` below, written from
 the doc's layout tables) and a recomputed CRC, so that the check under test
@@ -23,6 +24,7 @@ from plancc.errors import EXIT_BAD_INPUT, InputError, PlanError
 from plancc.formats.partfile import load_part
 from plancc.formats.planfile import (MAX_SIZE, Plan, Step, beta_max_units, canonical_description, decode_plan,
                              encode_plan, fingerprint, plan_id, quantise, quantise_plan, read_plan)
+from plancc.formats.planmeta import Certificate, PlanUncertainty
 from plancc.model.rig import THESIS_RIG
 from plancc.model.states import State
 
@@ -38,14 +40,14 @@ def bmax(phi):
 
 
 def example_plan(n_extra_moves=0, **kw):
-    """The doc's worked example (optionally padded with MOVE steps)."""
+    """The doc's worked example, version 1 (optionally padded with MOVE steps)."""
     steps = [Step("TILT_CW", 0.9599, -bmax(0.9599), 0.5, 0.5),
              Step("SQUEEZE_HOLD_RIGHT", 1.4, -bmax(1.4), 0.5, 0.2),
              Step("TILT_CCW", 1.4, bmax(1.4), 0.5, 0.5)]
     steps += [Step("MOVE", 1.2 + 0.001 * (i % 2), 0.1, 0.4, 0.0) for i in range(n_extra_moves)]
     args = dict(steps=steps, load_phi=0.9599, load_beta=0.0, accel=2.0, start=State(3, "left"),
                 goal=State(4, "left"), edge_count=5, mu_max=0.2, restitution=0.1,
-                fingerprint=0xF2D81769, margin_min_deg=26.47)
+                fingerprint=0xF2D81769, margin_min_deg=26.47, version=1)
     args.update(kw)
     return Plan(**args)
 
@@ -76,7 +78,7 @@ def with_crc(data: bytes) -> bytes:
 def doc_example_bytes() -> bytes:
     """The hex dump of the worked example in docs/plan-format.md."""
     text = DOC.read_text(encoding="utf-8")
-    section = text.split("## Worked example", 1)[1]
+    section = text.split("## Worked example", 1)[1].split("\n## ", 1)[0]
     block = re.search(r"```text\n(.*?)```", section, re.S).group(1)
     out = bytearray()
     for line in block.strip().splitlines():
@@ -88,7 +90,7 @@ def doc_example_bytes() -> bytes:
 
 def doc_example_fields():
     """(offset, bytes, field) rows of the worked example's field table."""
-    section = DOC.read_text(encoding="utf-8").split("## Worked example", 1)[1]
+    section = DOC.read_text(encoding="utf-8").split("## Worked example", 1)[1].split("\n## ", 1)[0]
     rows = re.findall(r"^\| (\d+) \| `([0-9A-F ]+)` \| ([^|]+) \|", section, re.M)
     return [(int(o), bytes.fromhex(b), f.strip()) for o, b, f in rows]
 
@@ -99,7 +101,9 @@ unit = st.floats(0.0, 1.0, allow_nan=False)
 
 
 @st.composite
-def valid_plans(draw, max_steps=52):
+def valid_plans(draw):
+    version = draw(st.sampled_from([1, 2]))
+    max_steps = 52 if version == 1 else 48
     n_edges = draw(st.integers(3, 127))
     phi = 0.001 + draw(unit) * (PI - 0.001)
     beta = (2 * draw(unit) - 1) * bmax(phi)
@@ -126,19 +130,31 @@ def valid_plans(draw, max_steps=52):
             beta = (2 * draw(unit) - 1) * bmax(phi)
         steps.append(Step(kind, phi, beta, draw(st.floats(0.001, 65.5)), draw(st.floats(0.0, 5.1))))
     start = draw(st.none() | st.builds(State, st.integers(0, n_edges - 1), st.sampled_from(["left", "right"])))
+    model = draw(st.sampled_from([None, "thesis"] + (["robust", "calibrated"] if version == 2 else [])))
+    unc = cert = None
+    if version == 2 and model is not None:
+        def rng(hi):
+            a, b = draw(st.floats(0.0, hi)), draw(st.floats(0.0, hi))
+            return (min(a, b), max(a, b))
+        unc = PlanUncertainty(rng(6.5), rng(1.0), (draw(st.floats(0.0, 45.0)), draw(st.floats(0.0, 45.0))))
+    if version == 2 and draw(st.booleans()):
+        n = draw(st.integers(1, 2**32 - 1))
+        cert = Certificate(n, draw(st.integers(0, n)), draw(unit), draw(st.sampled_from(["native", "pymunk", 9])),
+                           draw(st.integers(0, 2**32 - 1)))
     return Plan(steps=steps, load_phi=load[0], load_beta=load[1], accel=draw(st.floats(0.001, 65.5)),
                 start=start,
                 goal=State(draw(st.integers(0, n_edges - 1)), draw(st.sampled_from(["left", "right"]))),
                 edge_count=n_edges, mu_max=draw(st.floats(0.0, 6.5)), restitution=draw(unit),
                 fingerprint=draw(st.integers(0, 2**32 - 1)), margin_min_deg=draw(st.floats(0.0, 655.0)),
-                thesis_model=draw(st.booleans()), sliding_transfer=draw(st.booleans()))
+                sliding_transfer=draw(st.booleans()), model=model, uncertainty=unc, certificate=cert,
+                version=version)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(valid_plans())
 def test_round_trip_is_a_fixed_point_after_one_round(plan):
     data = encode_plan(plan)
-    assert len(data) == 32 + 8 * len(plan.steps)
+    assert len(data) == (32 if plan.version == 1 else 60) + 8 * len(plan.steps) and data[4] == plan.version
     back = decode_plan(data, "x")
     assert back == quantise_plan(plan)
     assert encode_plan(back) == data
@@ -155,6 +171,13 @@ def test_round_trip_is_a_fixed_point_after_one_round(plan):
     assert (back.start, back.goal, back.edge_count, back.fingerprint) == \
         (plan.start, plan.goal, plan.edge_count, plan.fingerprint)
     assert (back.thesis_model, back.sliding_transfer) == (plan.thesis_model, plan.sliding_transfer)
+    assert (back.model, back.version) == (plan.model, plan.version)
+    assert (back.uncertainty is None) == (plan.uncertainty is None)
+    assert (back.certificate is None) == (plan.certificate is None)
+    if plan.certificate is not None:
+        c, b = plan.certificate, back.certificate
+        assert (b.trials, b.successes, b.engine, b.seed) == (c.trials, c.successes, c.engine, c.seed)
+        assert abs(b.wilson_lower - c.wilson_lower) <= 0.5e-4 + 1e-12
 
 
 # ------------------------------------------------------------ the doc's example
@@ -192,9 +215,22 @@ def test_doc_example_fingerprint_is_the_house_on_the_thesis_rig():
 # --------------------------------------------------------------------- sizes
 
 @pytest.mark.parametrize("n", [1, 2, 3, 10, 51, 52])
-def test_size_is_32_plus_8n(n):
+def test_size_is_32_plus_8n_in_v1(n):
     plan = replace(example_plan(), steps=example_plan(n_extra_moves=49).steps[:n])
     assert len(encode_plan(plan)) == 32 + 8 * n
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 10, 47, 48])
+def test_size_is_60_plus_8n_in_v2(n):
+    plan = replace(example_plan(), steps=example_plan(n_extra_moves=49).steps[:n], version=2)
+    assert len(encode_plan(plan)) == 60 + 8 * n
+
+
+def test_48_steps_make_444_bytes_in_v2_and_49_cannot_be_encoded():
+    full = replace(example_plan(n_extra_moves=45), version=2)
+    assert len(full.steps) == 48 and len(encode_plan(full)) == 444 <= MAX_SIZE
+    with pytest.raises(ValueError, match="1 … 48 steps"):
+        encode_plan(replace(example_plan(n_extra_moves=46), version=2))
 
 
 def test_52_steps_make_448_bytes_and_53_cannot_be_encoded():
@@ -232,9 +268,13 @@ def test_unencodable_plans_raise_value_error(bad):
 
 # -------------------------------------------------------- damage is detected
 
-@pytest.mark.parametrize("n_moves", [0, 49])
-def test_every_single_bit_flip_is_rejected(n_moves):
-    data = encode_plan(example_plan(n_extra_moves=n_moves))
+V2 = dict(version=2, model="calibrated", uncertainty=PlanUncertainty((0.1, 0.2), (0.0, 0.3), (5.0, 5.0)))
+
+
+@pytest.mark.parametrize("n_moves,v2", [(0, False), (49, False), (0, True), (45, True)])
+def test_every_single_bit_flip_is_rejected(n_moves, v2):
+    kw = dict(V2, certificate=Certificate(100, 99, 0.9455, "native", 3)) if v2 else {}
+    data = encode_plan(example_plan(n_extra_moves=n_moves, **kw))
     for i in range(len(data)):
         for bit in range(8):
             bad = bytearray(data)
@@ -244,7 +284,8 @@ def test_every_single_bit_flip_is_rejected(n_moves):
 
 
 def test_truncation_at_every_length_is_rejected():
-    for data in (encode_plan(example_plan()), encode_plan(example_plan(n_extra_moves=49))):
+    for data in (encode_plan(example_plan()), encode_plan(example_plan(n_extra_moves=49)),
+                 encode_plan(example_plan(**V2)), encode_plan(example_plan(n_extra_moves=45, **V2))):
         for n in range(len(data)):
             with pytest.raises(PlanError):
                 decode_plan(data[:n], "x")
@@ -269,7 +310,7 @@ ERRORS = {
     "too short": (pack()[:35], "(file)", "too short"),
     "too long": (pack()[:-4] + bytes(449 - len(pack())) + pack()[-4:], "(file)", "too long"),
     "bad magic": (pack(magic=b"PALN"), "header", "bad magic"),
-    "unknown version": (pack(version=2), "header", "unknown version 2"),
+    "unknown version": (pack(version=3), "header", "unknown version 3"),
     "step count 0": (pack(count=0), "header", "step count is 0"),
     "step count over 52": (pack(count=53), "header", "step count 53 is over 52"),
     "step count vs length": (pack(count=2), "header", "does not match the file length"),

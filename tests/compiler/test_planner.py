@@ -194,9 +194,12 @@ def test_compiled_plan_waypoints_stay_in_the_palm_ranges_and_round_trip():
     p = planner()
     r = p.plan(State(0, LEFT))
     data = encode_plan(r.plan)
-    assert len(data) == 32 + 8 * len(r.plan.steps) <= 448
+    assert len(data) == 60 + 8 * len(r.plan.steps) <= 448 and data[4] == 2
     back = decode_plan(data)
     assert back.goal == State(0, LEFT) and back.start is None and back.thesis_model
+    assert back.model == "thesis" and back.uncertainty.mu == (0.0, back.mu_max)
+    assert back.uncertainty.restitution == (back.restitution,) * 2 and back.uncertainty.servo_error_deg == (0, 0)
+    assert back.certificate is None
     pts = [(back.load_phi, back.load_beta)] + [(s.phi, s.beta) for s in back.steps]
     for phi, beta in pts:
         pl, pr = palm_angles(phi, beta)
@@ -302,6 +305,7 @@ def test_show_with_part_expects_the_goal(vector, part, capsys):
     last = doc["steps"][-1]["expected"]
     names = load_part(ROOT / f"parts/{part}.json").geometry.edge_names
     goal_label = f"{names[int(goal.split(':')[0])]}:{goal.split(':')[1]}"
+    assert doc["goal_name"] == goal_label   # the part is known: its edge names
     assert goal_label in last and "?" not in last
     assert len(last) == (2 if part == "rectangle-3x2" else 1)  # modulo symmetry for the rectangle
     assert all(r["margin_deg"] is None or r["margin_deg"] > 0 for r in doc["steps"])

@@ -1,4 +1,4 @@
-"""plan.bin version 1: encoding, decoding and validation (docs/plan-format.md).
+"""plan.bin versions 1 and 2: encoding, decoding and validation (docs/plan-format.md).
 
 docs/plan-format.md is the definition; this module implements it exactly.
 All checks are done on the integers stored in the file, so the encoder
@@ -8,7 +8,12 @@ the checks without floating point.
 
 Longer than 400 lines: one format, one module. The encoder, the decoder and
 the checks of every field stay side by side, so the byte layout is written
-in one place only.
+in one place only (the v2 header's model, uncertainty and certificate
+fields are in plancc.formats.planmeta).
+
+Version 2 (written by default) adds the planning model, the uncertainty
+the plan was made for and a certificate block; version 1 is still read
+(and written when a Plan says version=1, as for the v1 test vectors).
 
 Quantisation: a value x is stored as the integer nearest to x * scale,
 halves rounded away from zero (`quantise`), with scale 10**4 for angles,
@@ -22,24 +27,30 @@ without going through bytes).
 from __future__ import annotations
 
 import json
-import math
 import os
 import struct
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 from plancc.errors import PlanError
+from plancc.formats import planmeta
+from plancc.formats.planmeta import Certificate, PlanUncertainty
+from plancc.formats.quantise import quantise
 from plancc.model.states import LEFT, PALMS, RIGHT, State
 
 MAGIC = b"PALM"
-VERSION = 1
-HEADER_SIZE = 28
+VERSION = 2          # what encode_plan writes by default
+VERSIONS = (1, 2)    # what decode_plan reads
+HEADER_SIZES = {1: 28, 2: 56}
 STEP_SIZE = 8
 CRC_SIZE = 4
-MAX_STEPS = 52
-MIN_SIZE = HEADER_SIZE + STEP_SIZE + CRC_SIZE  # 36
-MAX_SIZE = HEADER_SIZE + MAX_STEPS * STEP_SIZE + CRC_SIZE  # 448
+MAX_SIZE = 448       # one EEPROM plan slot (firmware/store.h)
+# the most steps that fit MAX_SIZE: 52 (v1: 32 + 8n), 48 (v2: 60 + 8n)
+MAX_STEPS_OF = {v: (MAX_SIZE - h - CRC_SIZE) // STEP_SIZE for v, h in HEADER_SIZES.items()}
+MAX_STEPS = MAX_STEPS_OF[VERSION]
+HEADER_SIZE = HEADER_SIZES[VERSION]
+MIN_SIZE = min(HEADER_SIZES.values()) + STEP_SIZE + CRC_SIZE  # 36 (a v1 plan of one step)
 MIN_EDGES, MAX_EDGES = 3, 127
 UNKNOWN_STATE = 0xFF
 
@@ -68,10 +79,13 @@ KIND_CODES = {
 KIND_NAMES = {code: name for name, code in KIND_CODES.items()}
 KINDS = tuple(KIND_CODES)
 
-_HEADER = struct.Struct("<4s6BHHHhHIHH")
+_COMMON = struct.Struct("<4s6BHHHhHIH")   # bytes 0 … 25, the same in both versions
+_V1_RESERVED = struct.Struct("<H")          # v1: bytes 26-27
 _STEP = struct.Struct("<BBHhH")
 _CRC = struct.Struct("<I")
-assert _HEADER.size == HEADER_SIZE and _STEP.size == STEP_SIZE
+assert _COMMON.size == planmeta.EXT_OFFSET and _STEP.size == STEP_SIZE
+assert _COMMON.size + _V1_RESERVED.size == HEADER_SIZES[1]
+assert _COMMON.size + planmeta.EXT.size == HEADER_SIZES[2]
 
 
 @dataclass(frozen=True)
@@ -93,6 +107,11 @@ class Plan:
     `start` is None for an unknown start (a homing plan, flag bit 0).
     `fingerprint` identifies the part and rig the plan was made for
     (`fingerprint()`); `margin_min_deg` is the plan's smallest phi margin.
+    `model` is the planning model ("thesis", "robust", "calibrated"; None:
+    not recorded, as in a v1 file without flag bit 1), `uncertainty` what
+    the plan was made for (None: not recorded), `certificate` its
+    whole-plan certification (None: not certified; `with_certificate`).
+    `version` is the file version it is (or is to be) stored in.
     """
 
     steps: tuple[Step, ...]
@@ -108,9 +127,20 @@ class Plan:
     margin_min_deg: float
     thesis_model: bool = False
     sliding_transfer: bool = False
+    model: str | None = None
+    uncertainty: PlanUncertainty | None = None
+    certificate: Certificate | None = None
+    version: int = VERSION
 
     def __post_init__(self):
         object.__setattr__(self, "steps", tuple(self.steps))
+        # flag bit 1 and the model say the same: either may be given
+        if self.model is None and self.thesis_model:
+            object.__setattr__(self, "model", "thesis")
+        elif self.model == "thesis":
+            object.__setattr__(self, "thesis_model", True)
+        elif self.thesis_model:
+            raise ValueError(f"thesis_model is set but the model is {self.model!r}")
         if self.start is not None and not isinstance(self.start, State):
             object.__setattr__(self, "start", State(*self.start))
         if not isinstance(self.goal, State):
@@ -120,22 +150,22 @@ class Plan:
     def unknown_start(self) -> bool:
         return self.start is None
 
-    @property
-    def version(self) -> int:
-        return VERSION
+
+def with_certificate(plan: Plan, certificate: Certificate | None) -> Plan:
+    """`plan` with its certificate set (None: not certified); a v2 plan."""
+    if plan.version != 2:
+        raise ValueError(f"a version {plan.version} plan has no certificate (version 2 has)")
+    return replace(plan, certificate=certificate)
+
+
+def certify(data: bytes, certificate: Certificate | None, source: str = "plan") -> bytes:
+    """The bytes of the v2 plan `data` with its certificate block set (its
+    id, the CRC, changes with it). PlanError if `data` is not a valid plan,
+    ValueError if it is v1 or the certificate cannot be stored."""
+    return encode_plan(with_certificate(decode_plan(data, source), certificate))
 
 
 # ------------------------------------------------------------- quantisation
-
-def quantise(x: float, scale: int) -> int:
-    """The integer nearest to x * scale, halves away from zero (docs/plan-format.md)."""
-    y = abs(float(x)) * scale
-    if not math.isfinite(y):
-        raise ValueError(f"not a finite number: {x!r}")
-    f = math.floor(y)
-    q = f + 1 if y - f >= 0.5 else f  # y - f is exact for |y| < 2**52
-    return int(-q if x < 0 else q)
-
 
 def beta_max_units(phi_units: int) -> int:
     """round(beta_max(phi) * 1e4) for phi = phi_units * 1e-4, in integers.
@@ -162,6 +192,9 @@ class _Ints(NamedTuple):
     fingerprint: int
     margin_min: int
     steps: tuple[tuple[int, int, int, int, int], ...]
+    version: int = VERSION
+    ext: planmeta.Ext = planmeta.Ext()   # v2 bytes 26 … 55 (all 0 in v1)
+    reserved: int = 0                    # v1 bytes 26-27
 
 
 def _state_byte(s: State, n: int, what: str) -> int:
@@ -186,10 +219,20 @@ def _fit(x: float, scale: int, lo: int, hi: int, what: str) -> int:
 def _to_ints(plan: Plan) -> _Ints:
     """Quantise `plan` field by field; ValueError if a field cannot be stored."""
     n = plan.edge_count
+    if plan.version not in VERSIONS:
+        raise ValueError(f"plan.bin version {plan.version!r} is not one of {VERSIONS}")
     if not isinstance(n, int) or isinstance(n, bool) or not MIN_EDGES <= n <= MAX_EDGES:
         raise ValueError(f"edge_count must be an integer {MIN_EDGES} … {MAX_EDGES}, not {n!r}")
-    if not 1 <= len(plan.steps) <= MAX_STEPS:
-        raise ValueError(f"a plan has 1 … {MAX_STEPS} steps, not {len(plan.steps)}")
+    most = MAX_STEPS_OF[plan.version]
+    if not 1 <= len(plan.steps) <= most:
+        raise ValueError(f"a version {plan.version} plan has 1 … {most} steps, not {len(plan.steps)}")
+    if plan.version == 1:
+        if plan.model not in (None, "thesis") or plan.uncertainty is not None or plan.certificate is not None:
+            raise ValueError("a version 1 plan records no model (but the thesis flag), uncertainty "
+                             "or certificate: write version 2")
+        ext = planmeta.Ext()
+    else:
+        ext = planmeta.to_ext(plan.model, plan.uncertainty, plan.certificate)
     flags = ((FLAG_UNKNOWN_START if plan.start is None else 0)
              | (FLAG_THESIS_MODEL if plan.thesis_model else 0)
              | (FLAG_SLIDING_TRANSFER if plan.sliding_transfer else 0))
@@ -218,7 +261,7 @@ def _to_ints(plan: Plan) -> _Ints:
         accel=_fit(plan.accel, SPEED_SCALE, 0, 0xFFFF, "accel"),
         fingerprint=fp,
         margin_min=_fit(plan.margin_min_deg, MARGIN_SCALE, 0, 0xFFFF, "margin_min_deg"),
-        steps=tuple(steps),
+        steps=tuple(steps), version=plan.version, ext=ext,
     )
 
 
@@ -226,6 +269,10 @@ def _from_ints(v: _Ints) -> Plan:
     def state(b: int) -> State:
         return State(b >> 1, PALMS[b & 1])
 
+    if v.version == 1:
+        model, unc, cert = ("thesis" if v.flags & FLAG_THESIS_MODEL else None), None, None
+    else:
+        model, unc, cert = planmeta.from_ext(v.ext)
     return Plan(
         steps=tuple(Step(KIND_NAMES[k], phi / ANGLE_SCALE, beta / ANGLE_SCALE,
                          omega / SPEED_SCALE, dwell / DWELL_SCALE)
@@ -242,6 +289,7 @@ def _from_ints(v: _Ints) -> Plan:
         margin_min_deg=v.margin_min / MARGIN_SCALE,
         thesis_model=bool(v.flags & FLAG_THESIS_MODEL),
         sliding_transfer=bool(v.flags & FLAG_SLIDING_TRANSFER),
+        model=model, uncertainty=unc, certificate=cert, version=v.version,
     )
 
 
@@ -275,6 +323,11 @@ def _check(v: _Ints) -> None:
     the order listed there; raises _Invalid(place, problem)."""
     if v.flags & FLAGS_RESERVED:
         raise _Invalid("header", f"flags 0x{v.flags:02X}: reserved bits 3-7 are not zero")
+    if v.version == 1 and v.reserved != 0:
+        raise _Invalid("header", f"reserved bytes 26-27 are not zero (0x{v.reserved:04X})")
+    if v.version == 2 and (v.ext.reserved1 or v.ext.reserved2):
+        raise _Invalid("header", f"reserved bytes 27 and 51 are not zero "
+                                 f"(0x{v.ext.reserved1:02X}, 0x{v.ext.reserved2:02X})")
     n = v.edge_count
     if not MIN_EDGES <= n <= MAX_EDGES:
         raise _Invalid("header", f"edge count {n} is outside {MIN_EDGES} … {MAX_EDGES}")
@@ -293,6 +346,10 @@ def _check(v: _Ints) -> None:
     why = _point_problem(v.load_phi, v.load_beta)
     if why:
         raise _Invalid("header", f"loading pose: {why}")
+    if v.version == 2:
+        bad = planmeta.ext_problem(v.ext, bool(v.flags & FLAG_THESIS_MODEL))
+        if bad:
+            raise _Invalid(*bad)
     phi0, beta0 = v.load_phi, v.load_beta
     for i, (kind, _dwell, phi, beta, omega) in enumerate(v.steps, 1):
         place = f"step {i}"
@@ -334,17 +391,19 @@ def _kind_problem(name: str, phi0: int, beta0: int, phi: int, beta: int) -> str 
 # ----------------------------------------------------------- encode/decode
 
 def _pack(v: _Ints) -> bytes:
-    head = _HEADER.pack(MAGIC, VERSION, v.flags, len(v.steps), v.start, v.goal, v.edge_count,
+    head = _COMMON.pack(MAGIC, v.version, v.flags, len(v.steps), v.start, v.goal, v.edge_count,
                         v.mu_max, v.restitution, v.load_phi, v.load_beta, v.accel,
-                        v.fingerprint, v.margin_min, 0)
+                        v.fingerprint, v.margin_min)
+    head += _V1_RESERVED.pack(0) if v.version == 1 else planmeta.EXT.pack(*v.ext)
     body = head + b"".join(_STEP.pack(*s) for s in v.steps)
     return body + _CRC.pack(zlib.crc32(body))
 
 
 def encode_plan(plan: Plan) -> bytes:
-    """plan.bin bytes of `plan` (quantised as `quantise`). Raises ValueError if
-    the plan cannot be encoded (a field out of range, over 52 steps) or if the
-    quantised plan fails a check of the decoder."""
+    """plan.bin bytes of `plan` in its `version` (quantised as `quantise`).
+    Raises ValueError if the plan cannot be encoded (a field out of range,
+    over 48 steps in v2, 52 in v1) or if the quantised plan fails a check of
+    the decoder."""
     v = _to_ints(plan)
     try:
         _check(v)
@@ -363,30 +422,34 @@ def decode_plan(data: bytes, source: str = "plan") -> Plan:
         raise PlanError(source, "(file)", f"too short: {size} bytes (a plan has at least {MIN_SIZE})")
     if size > MAX_SIZE:
         raise PlanError(source, "(file)", f"too long: {size} bytes (a plan has at most {MAX_SIZE})")
-    (magic, version, flags, count, start, goal, edges, mu, e, lphi, lbeta, accel, fp, margin,
-     reserved) = _HEADER.unpack_from(data, 0)
+    (magic, version, flags, count, start, goal, edges, mu, e, lphi, lbeta, accel, fp,
+     margin) = _COMMON.unpack_from(data, 0)
     if magic != MAGIC:
         raise PlanError(source, "header", f"bad magic {magic.hex(' ').upper()} "
                                           f"(a plan file starts with 'PALM', 50 41 4C 4D)")
-    if version != VERSION:
-        raise PlanError(source, "header", f"unknown version {version} (this reader knows version {VERSION})")
+    if version not in VERSIONS:
+        raise PlanError(source, "header", f"unknown version {version} (this reader knows versions "
+                                          f"{' and '.join(map(str, VERSIONS))})")
+    most, head = MAX_STEPS_OF[version], HEADER_SIZES[version]
     if count == 0:
-        raise PlanError(source, "header", f"step count is 0 (a plan has 1 … {MAX_STEPS} steps)")
-    if count > MAX_STEPS:
-        raise PlanError(source, "header", f"step count {count} is over {MAX_STEPS}")
-    want = HEADER_SIZE + STEP_SIZE * count + CRC_SIZE
+        raise PlanError(source, "header", f"step count is 0 (a plan has 1 … {most} steps)")
+    if count > most:
+        raise PlanError(source, "header", f"step count {count} is over {most} (version {version})")
+    want = head + STEP_SIZE * count + CRC_SIZE
     if size != want:
         raise PlanError(source, "header", f"step count {count} does not match the file length "
-                                          f"{size} bytes ({count} steps make {want})")
+                                          f"{size} bytes ({count} steps make {want} in version {version})")
     stored = _CRC.unpack_from(data, size - CRC_SIZE)[0]
     computed = zlib.crc32(data[:size - CRC_SIZE])
     if stored != computed:
         raise PlanError(source, "crc", f"CRC mismatch: stored 0x{stored:08X}, computed "
                                        f"0x{computed:08X} (the file is damaged)")
-    if reserved != 0:
-        raise PlanError(source, "header", f"reserved bytes 26-27 are not zero (0x{reserved:04X})")
-    steps = tuple(_STEP.unpack_from(data, HEADER_SIZE + STEP_SIZE * i) for i in range(count))
-    v = _Ints(flags, start, goal, edges, mu, e, lphi, lbeta, accel, fp, margin, steps)
+    steps = tuple(_STEP.unpack_from(data, head + STEP_SIZE * i) for i in range(count))
+    if version == 1:
+        ext, reserved = planmeta.Ext(), _V1_RESERVED.unpack_from(data, planmeta.EXT_OFFSET)[0]
+    else:
+        ext, reserved = planmeta.Ext(*planmeta.EXT.unpack_from(data, planmeta.EXT_OFFSET)), 0
+    v = _Ints(flags, start, goal, edges, mu, e, lphi, lbeta, accel, fp, margin, steps, version, ext, reserved)
     try:
         _check(v)
     except _Invalid as err:

@@ -5,16 +5,38 @@ from __future__ import annotations
 
 import math
 
-from plancc.formats.planfile import FLAG_SLIDING_TRANSFER, FLAG_THESIS_MODEL, FLAG_UNKNOWN_START, VERSION, Plan
+from plancc.formats.planfile import FLAG_SLIDING_TRANSFER, FLAG_THESIS_MODEL, FLAG_UNKNOWN_START, Plan
 from plancc.plan import trajectory as tr
 
 STATE_NOTE = ("states are EDGE:PALM with EDGE the hull edge index; edge names are not "
               "stored in the plan file and the part is not known here")
+PART_NOTE = "states are EDGE:PALM with the edge names of the part given (--part)"
 
 
-def state_label(state) -> str | None:
-    """'EDGE:PALM' with the edge index, or None for an unknown start."""
-    return None if state is None else f"{state.edge}:{state.palm}"
+def state_label(state, names=None) -> str | None:
+    """'EDGE:PALM' with the edge index (or its name in `names`), or None for an unknown start."""
+    if state is None:
+        return None
+    return state.label(names) if names else f"{state.edge}:{state.palm}"
+
+
+def uncertainty_text(plan: Plan) -> str:
+    """What the plan was made for, in one line."""
+    u = plan.uncertainty
+    if u is None:
+        return ("made for: not recorded (a version 1 plan: mu_max "
+                f"{plan.mu_max:g}, restitution e {plan.restitution:g})")
+    (m0, m1), (e0, e1), (sl, sr) = u.mu, u.restitution, u.servo_error_deg
+    return (f"made for: mu {m0:g}..{m1:g}, restitution {e0:g}..{e1:g}, servo error "
+            f"left ±{sl:g} deg, right ±{sr:g} deg")
+
+
+def certificate_text(plan: Plan) -> str:
+    c = plan.certificate
+    if c is None:
+        return "certificate: none (a version 1 plan)" if plan.version == 1 else "certificate: not certified"
+    return (f"certificate: {c.successes} of {c.trials} trials reached the goal, Wilson 95 % lower bound "
+            f"{c.wilson_lower:.4f}; engine {c.engine}, seed {c.seed}")
 
 
 def _deg(x: float) -> float:
@@ -47,16 +69,20 @@ def show_rows(plan: Plan) -> list[dict]:
     return rows
 
 
-def show_json(plan: Plan, pid: int) -> dict:
-    """What `plancc show --json` prints."""
+def show_json(plan: Plan, pid: int, names=None) -> dict:
+    """What `plancc show --json` prints; states by edge index, and with
+    `names` (the part's, `show --part`) also by name (start_name, goal_name)."""
     flags = ((FLAG_UNKNOWN_START if plan.start is None else 0)
              | (FLAG_THESIS_MODEL if plan.thesis_model else 0)
              | (FLAG_SLIDING_TRANSFER if plan.sliding_transfer else 0))
     psi_l, psi_r = tr.palm_angles(plan.load_phi, plan.load_beta)
     return {
-        "version": VERSION,
+        "version": plan.version,
         "flags": {"value": flags, "unknown_start": plan.start is None,
                   "thesis_model": plan.thesis_model, "sliding_transfer": plan.sliding_transfer},
+        "model": plan.model,
+        "uncertainty": None if plan.uncertainty is None else plan.uncertainty.as_json(),
+        "certificate": None if plan.certificate is None else plan.certificate.as_json(),
         "state_note": STATE_NOTE,
         "start": state_label(plan.start),
         "goal": state_label(plan.goal),
@@ -72,12 +98,17 @@ def show_json(plan: Plan, pid: int) -> dict:
         "margin_min_deg": plan.margin_min_deg,
         "steps": show_rows(plan),
         "cycle_time": tr.duration(plan),
-    }
+    } | ({"start_name": state_label(plan.start, names), "goal_name": state_label(plan.goal, names),
+          "state_note": STATE_NOTE.replace("the part is not known here",
+                                           "start_name and goal_name use the names of the part given")}
+         if names else {})
 
 
-def show_text(plan: Plan, pid: int) -> str:
+def show_text(plan: Plan, pid: int, names=None) -> str:
     """What `plancc show` prints: the header, then one line per step."""
-    d = show_json(plan, pid)
+    d = show_json(plan, pid, names)
+    if names:
+        d = d | {"start": d["start_name"], "goal": d["goal_name"], "state_note": PART_NOTE}
     flags = [name for name in ("unknown_start", "thesis_model", "sliding_transfer") if d["flags"][name]]
     lp = d["loading_pose"]
     lines = [
@@ -85,7 +116,9 @@ def show_text(plan: Plan, pid: int) -> str:
         f"flags 0x{d['flags']['value']:02X}" + (f" ({', '.join(flags)})" if flags else ""),
         f"start {d['start'] or 'unknown (homing plan)'}, goal {d['goal']}; "
         f"part with {plan.edge_count} hull edges, fingerprint {d['fingerprint']}",
-        f"  ({STATE_NOTE})",
+        f"  ({d['state_note']})",
+        f"model {plan.model or 'not recorded (version 1)'}; {uncertainty_text(plan)}",
+        certificate_text(plan),
         f"mu_max {plan.mu_max:g}, restitution e {plan.restitution:g}, accel {plan.accel:g} rad/s^2, "
         f"smallest phi margin {plan.margin_min_deg:.2f} deg",
         f"loading pose: phi {lp['phi_deg']:.2f} deg, beta {lp['beta_deg']:.2f} deg "

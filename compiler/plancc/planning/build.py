@@ -19,8 +19,8 @@ def build_plan(planner, res, start: State | None) -> Plan:
     opts, rig = planner.opts, planner.rig
     common = dict(accel=opts.accel, start=start, goal=res.goal, edge_count=planner.geom.n,
                   mu_max=planner.mu_max, restitution=planner.e,
-                  fingerprint=fingerprint(planner.geom, rig), thesis_model=planner.model.thesis_model,
-                  sliding_transfer=rig.sliding_transfer)
+                  fingerprint=fingerprint(planner.geom, rig), model=planner.model.name,
+                  uncertainty=planner.model.plan_uncertainty(planner), sliding_transfer=rig.sliding_transfer)
     if not res.steps:  # already there: hold the start palm level
         phi = 0.5 * math.pi
         bm = beta_max(phi) if res.goal.palm == LEFT else -beta_max(phi)

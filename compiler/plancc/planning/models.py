@@ -20,13 +20,17 @@ from __future__ import annotations
 import math
 
 from plancc.calibration.motions import calibrated_motions
+from plancc.formats.planfile import MAX_STEPS
+from plancc.formats.planmeta import PlanUncertainty
 from plancc.mechanics.transitions import Motion, theorem16_motions
 from plancc.planning import diagnosis
 from plancc.planning.search import NARROW_DEG, Window, middle_opening
 
-MAX_PLAN_MOTIONS = 25  # a plan of 25 motions needs at most 51 steps of 52
+# a plan of n motions has a tilt and a squeeze per motion but the first, and
+# a settle at the loading pose: at most 2n steps of the file's 48 (v2)
+MAX_PLAN_MOTIONS = MAX_STEPS // 2                 # 24
 # a calibrated plan has a release, a squeeze and a tilt per motion (3n steps)
-MAX_PLAN_MOTIONS_CALIBRATED = 17
+MAX_PLAN_MOTIONS_CALIBRATED = MAX_STEPS // 3      # 16
 
 
 def robust_chooser(opts, rig_phi_lo: float):
@@ -69,6 +73,12 @@ class PlanningModel:
     def speed_cap(self, planner, window: Window, omega_impact: float) -> tuple[float, float]:
         """(top speed of the step, its impact bound as the plan takes it)."""
         return planner.rig.omega_max, omega_impact
+
+    def plan_uncertainty(self, planner) -> PlanUncertainty:
+        """What the plan file records the plan was made for: a geometric
+        model holds for any friction up to mu_max, the restitution of its
+        speed limits, and servos without error."""
+        return PlanUncertainty((0.0, planner.mu_max), (planner.e, planner.e), (0.0, 0.0))
 
     def no_plan_reason(self, planner, goal, start, starts, target) -> str:
         """Why no plan reaches `target` (after the file-length and symmetry checks)."""
@@ -126,6 +136,11 @@ class CalibratedModel(PlanningModel):
         if omega_impact <= 0.0:
             omega_impact = top
         return top, omega_impact
+
+    def plan_uncertainty(self, planner) -> PlanUncertainty:
+        """The calibration's uncertainty: what its trials sampled."""
+        u = planner.calibration.uncertainty
+        return PlanUncertainty(u.mu, u.restitution, (u.calib_error_deg, u.calib_error_deg))
 
     def no_plan_reason(self, planner, goal, start, starts, target) -> str:
         return diagnosis.calibrated_reason(planner, starts, target)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from plancc.formats.planfile import Plan
+from plancc.formats.planfile import MAX_STEPS, Plan
 from plancc.mechanics.analysis import Analysis, analyze
 from plancc.mechanics.friction import FrictionRule, thesis_friction_rule
 from plancc.mechanics.speed import centrifugal_limit, tilt_geometry, tilt_impact_limit
@@ -165,9 +165,14 @@ class Planner:
         if steps is None or len(steps) > self.max_motions:
             res.reason = self.explain(goal, start, steps)
             return res
-        res.reachable = True
         res.steps = [self._step_info(s) for s in steps]
         res.plan = build_plan(self, res, start)
+        if len(res.plan.steps) > MAX_STEPS:   # never with the caps of plancc.planning.models
+            res.reason = (f"the plan needs {len(res.plan.steps)} steps, more than a plan file holds "
+                          f"({MAX_STEPS})")
+            res.steps, res.plan = [], None
+            return res
+        res.reachable = True
         return res
 
     def _step_info(self, st: Step) -> StepInfo:
