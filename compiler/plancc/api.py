@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import sys
 
-from plancc.errors import ArgumentError, PartError, UnreachableGoal
+from plancc.errors import ArgumentError, PartError, PlanError, UnreachableGoal
 
 DEFAULT_MU_MAX = 0.2         # the thesis' air table (§5.2.1)
 DEFAULT_RESTITUTION = 0.1    # for the speed limits, when the part gives none
@@ -269,3 +269,64 @@ def plan_goal(planner, part, goal: str | None = None, start=None, note=None):
                  else "; no other goal has a plan either")
         raise UnreachableGoal(f"{part.source}: goal {res.goal.label(names)}: {res.reason}{where}")
     return res
+
+
+def _calibrated_analysis(table, geom):
+    from plancc.calibration.motions import CalibratedAnalysis
+    from plancc.mechanics.transitions import rest_states
+
+    return CalibratedAnalysis(table, rest_states(geom))
+
+
+def load_calibration(path, geom):
+    """The CalibratedAnalysis of the table file at `path`; ArgumentError when it cannot be read."""
+    from plancc.calibration.table import load_table
+
+    try:
+        table = load_table(path)
+    except ValueError as ex:
+        raise ArgumentError(str(path), "", str(ex)) from None
+    return _calibrated_analysis(table, geom)
+
+
+def plan_model(plan, geom, rig, source: str = "plan", calibration=None):
+    """(analysis, model, where): how `plancc show --part`, `draw plan` and
+    `verify` replay a plan, in the model its header records. A calibrated
+    plan (or any plan with `calibration`, a table file) uses its calibration
+    table: `calibration`, else the one in the calibration cache made for
+    this part, rig and the header's uncertainty (plancc.calibration.cache.
+    find_tables; of several, the newest whose replay ends in the goal's
+    orbit). `where` says in words where the model came from. PlanError when
+    the plan was made for another part or rig, or a calibrated plan's table
+    is not in the cache (the line says what to do)."""
+    from plancc.plan.replay import check_fingerprint, plan_analysis, propagate, start_set
+
+    check_fingerprint(plan, geom, rig, source)
+    if calibration is not None:
+        return load_calibration(calibration, geom), "calibrated", f"the calibration table {calibration}"
+    if plan.model != "calibrated":
+        model = plan.model or "robust"
+        where = (f"the plan's {model} model" if plan.model else
+                 "the robust model (a version 1 plan does not record its model)")
+        return plan_analysis(plan, geom, rig), model, where
+    from plancc.calibration.cache import cache_dir, find_tables
+    from plancc.mechanics.transitions import rest_states
+    from plancc.model.symmetry import rotational_symmetries
+    from plancc.model.states import State
+
+    u = plan.uncertainty
+    found = find_tables(geom, rig, rest_states(geom), u.mu, u.restitution, u.servo_error_deg)
+    if not found:
+        raise PlanError(source, "header", f"a calibrated plan, and the calibration cache ({cache_dir()}) has no "
+                        f"table for this part and rig at mu {u.mu[0]:g}..{u.mu[1]:g}, e {u.restitution[0]:g}.."
+                        f"{u.restitution[1]:g}, servo error {u.servo_error_deg[0]:g} deg: give the table "
+                        f"with --calibration TABLE.json (`plancc compile --json` names it) or compile "
+                        f"the plan again on this machine")
+    orbit = {State((plan.goal.edge + k) % geom.n, plan.goal.palm) for k in rotational_symmetries(geom)}
+    starts = start_set(plan, geom)
+    for path, table in found:
+        analysis = _calibrated_analysis(table, geom)
+        if set(propagate(plan, analysis, starts)[-1]["states"]) <= orbit:
+            return analysis, "calibrated", f"the calibration table {path} (found in the cache)"
+    path, table = found[0]
+    return _calibrated_analysis(table, geom), "calibrated", f"the calibration table {path} (found in the cache)"

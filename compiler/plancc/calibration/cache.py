@@ -94,3 +94,50 @@ def cached_table(geom, rig: Rig, rests, unc: Uncertainty, *, jobs: int | None = 
         except OSError as exc:
             sys.stderr.write(f"plancc: {path}: cannot store the calibration ({exc}); continuing\n")
     return table, False
+
+
+def _engine_ids() -> list:
+    """The cache-key engines a stored table may have: the native engine's
+    (when built) and pymunk's (None)."""
+    from plancc.sim import native
+
+    ids = [None]
+    if native.available():
+        ids.insert(0, engine_of(native.simulate))
+    return ids
+
+
+def _matches(unc: Uncertainty, mu, restitution, servo_error_deg) -> bool:
+    """Does the table's uncertainty round to what a plan header records (1e-4, 1e-2 deg)?"""
+    def same(a, b, scale):
+        return all(round(x * scale) == round(y * scale) for x, y in zip(a, b))
+
+    return (same(unc.mu, mu, 1e4) and same(unc.restitution, restitution, 1e4)
+            and same((unc.calib_error_deg,) * 2, servo_error_deg, 1e2))
+
+
+def find_tables(geom, rig: Rig, rests, mu, restitution, servo_error_deg) -> list[tuple[str, CalibrationTable]]:
+    """The cached tables made for this part and rig over this uncertainty
+    (as a plan.bin v2 header records it: plancc verify and show find a
+    calibrated plan's table so), newest first. A file counts when its name
+    is the cache key of its own uncertainty with this part, rig and rest
+    states (so it was built for them) and that uncertainty rounds to the
+    header's; unreadable files are skipped."""
+    import glob
+
+    rests = sorted(rests)
+    found = []
+    for path in glob.glob(os.path.join(cache_dir(), "calib-*.json")):
+        try:
+            with open(path, encoding="utf-8") as f:
+                table = CalibrationTable.from_json(json.load(f))
+            mtime = os.path.getmtime(path)
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        unc = table.uncertainty
+        if not _matches(unc, mu, restitution, servo_error_deg):
+            continue
+        name = os.path.basename(path)
+        if any(os.path.basename(cache_path(geom, rig, rests, unc, e)) == name for e in _engine_ids()):
+            found.append((mtime, path, table))
+    return [(p, t) for _m, p, t in sorted(found, key=lambda x: (-x[0], x[1]))]

@@ -42,8 +42,10 @@ def _cmd_plan(args) -> int:
     picture_format(args.output)
     part, rig = api.load_part_and_rig(args.part, args.rig)
     plan = _plan(args.plan)
+    analysis, model, _where = api.plan_model(plan, part.geometry, rig, args.plan, args.calibration)
     fig = strip_figure(plan, part.geometry, rig, part.vertices,
-                       plan_title(plan, part.name, part.geometry.edge_names), args.plan, args.columns)
+                       plan_title(plan, part.name, part.geometry.edge_names, model), args.plan, args.columns,
+                       analysis)
     save_figure(fig, args.output)
     return 0
 
@@ -119,6 +121,8 @@ def add_draw_parser(subparsers):
     p.add_argument("--rig", metavar="RIG.json", default=None,
                    help="the rig the plan was made for (default: the thesis rig)")
     p.add_argument("--columns", type=int_type(1, 50, "--columns"), default=5, metavar="N", help="panels per row (default 5)")
+    p.add_argument("--calibration", metavar="TABLE.json", default=None,
+                   help="a calibrated plan's table (default: found in the calibration cache from the header)")
     p.set_defaults(run=_cmd_plan)
 
     p = sub.add_parser("graph", help="the transition graph (states, tilt arcs with their phi intervals)",

@@ -25,30 +25,38 @@ DEFAULT_RATE = 50.0
 MAX_CSV_ROWS = 10_000_000
 _CHUNK = 65_536
 
-def _with_part(plan: Plan, args, doc: dict) -> dict:
-    """Add the expected states and margins (show --part)."""
+def _with_part(plan: Plan, pid: int, args):
+    """(doc, part): show_json with the part's edge names, the expected states
+    and margins in the plan's own model (show --part)."""
     from plancc.plan.replay import expected_states
 
     part, rig = api.load_part_and_rig(args.part, args.rig)
     names = part.geometry.edge_names
-    for row, exp in zip(doc["steps"], expected_states(plan, part.geometry, rig, args.plan)):
+    analysis, model, where = api.plan_model(plan, part.geometry, rig, args.plan, args.calibration)
+    doc = show_json(plan, pid, names)
+    for row, exp in zip(doc["steps"], expected_states(plan, part.geometry, rig, args.plan, analysis)):
         row["expected"] = [s.label(names) if s.edge >= 0 else "?" for s in exp["states"]]
         row["margin_deg"] = exp["margin_deg"]
     doc["part"] = part.name
-    return doc
+    doc["replay"] = {"model": model, "source": where}
+    return doc, names
 
 
 def _cmd_show(args) -> int:
     plan, pid = api.load_plan(args.plan)
-    doc = show_json(plan, pid)
+    names = None
     if getattr(args, "part", None):
-        doc = _with_part(plan, args, doc)
+        doc, names = _with_part(plan, pid, args)
+    else:
+        doc = show_json(plan, pid)
     if args.json:
         text = json.dumps(doc, indent=1) + "\n"
     else:
-        text = show_text(plan, pid)
+        text = show_text(plan, pid, names)
         if "part" in doc:
-            text += f"\nexpected states after each step (part {doc['part']}; margin: to the nearest opening where one of the moving states would end elsewhere):\n"
+            text += (f"\nexpected states after each step (part {doc['part']}, replayed with "
+                     f"{doc['replay']['source']}; margin: to the nearest opening where one of the moving "
+                     f"states would end elsewhere):\n")
             for r in doc["steps"]:
                 m = "" if r["margin_deg"] is None else f"  margin {r['margin_deg']:.1f} deg"
                 text += f"{r['step']:>4} {r['kind']:<18} -> {{{', '.join(r['expected'])}}}{m}\n"
@@ -130,6 +138,9 @@ def add_show_parser(subparsers):
     p.add_argument("--part", metavar="PART.json", default=None,
                    help="the part the plan was made for: adds the expected states and margins")
     p.add_argument("--rig", metavar="RIG.json", default=None, help="with --part: the rig (default: the thesis rig)")
+    p.add_argument("--calibration", metavar="TABLE.json", default=None,
+                   help="with --part: a calibrated plan's table (default: found in the calibration cache "
+                        "from the plan's header)")
     p.set_defaults(run=_cmd_show)
     return p
 

@@ -69,7 +69,8 @@ def _write_animation(write_gif, part, rig, trace, path, title):
 
 
 def run_verify(args) -> int:
-    from plancc.plan.replay import check_fingerprint, plan_analysis, propagate, start_set
+    from plancc.plan.replay import propagate, start_set
+    from plancc.verify.ranges import verify_ranges
 
     if args.calib_sweep and args.calib_error is not None:
         raise ArgumentError("plancc", "--calib-sweep",
@@ -79,30 +80,15 @@ def run_verify(args) -> int:
     if plan.edge_count != part.geometry.n:
         raise PlanError(args.plan, "header", f"the plan is for a part with {plan.edge_count} hull edges, "
                             f"{args.part} has {part.geometry.n}: not the part it was made for")
-    check_fingerprint(plan, part.geometry, rig, args.plan)
+    analysis, model, model_source = api.plan_model(plan, part.geometry, rig, args.plan, args.calibration)
     write_gif = load_gif_writer() if args.gif else None
     backend = load_backend(args.engine)
     geom = part.geometry
     names = geom.edge_names
 
-    mu = args.mu if args.mu is not None else (min(vf.DEFAULT_MU_LO, plan.mu_max), plan.mu_max)
-    e = args.restitution if args.restitution is not None else vf.DEFAULT_RESTITUTION
-    calib = vf.DEFAULT_CALIB_DEG if args.calib_error is None else args.calib_error
+    ranges = verify_ranges(plan, args.mu, args.restitution, args.calib_error, args.calib_sweep)
+    mu, e, calib = ranges.mu, ranges.restitution, ranges.calib_error_deg
     jobs = args.jobs or os.cpu_count() or 1
-
-    model = "thesis" if plan.thesis_model else "robust"
-    if args.calibration is not None:
-        from plancc.calibration.motions import CalibratedAnalysis
-        from plancc.calibration.table import load_table
-        from plancc.mechanics.transitions import rest_states
-
-        try:
-            table = load_table(args.calibration)
-        except ValueError as ex:
-            raise ArgumentError(args.calibration, "", str(ex)) from None
-        analysis, model = CalibratedAnalysis(table, rest_states(geom)), "calibrated"
-    else:
-        analysis = plan_analysis(plan, geom, rig)
     starts = start_set(plan, geom)
     final = propagate(plan, analysis, starts)[-1]["states"]
     goal_set, goal_src = vf.goal_set_of(plan, geom, final, args.modulo_symmetry)
@@ -145,6 +131,7 @@ def run_verify(args) -> int:
             "calib_error_deg": None if args.calib_sweep else calib,
             "calib_mode": "sign" if args.calib_sweep else "uniform",
             "calib_sweep": bool(args.calib_sweep),
+            "ranges_from": ranges.sources, "expected_from": model_source,
             "physics": {"dt": setup.physics.dt, "iterations": setup.physics.iterations,
                         "settle_time": setup.physics.settle_time},
             "record_every": setup.record_every,
@@ -178,18 +165,21 @@ def add_verify_parser(subparsers):
     p.add_argument("--trials", type=int_type(1, vf.MAX_TRIALS, "--trials"), default=vf.DEFAULT_TRIALS,
                    help=f"Monte-Carlo trials (per row with --calib-sweep; default {vf.DEFAULT_TRIALS})")
     p.add_argument("--mu", type=range_type(), default=None, metavar="LO..HI",
-                   help=f"friction coefficient range, uniform (default {vf.DEFAULT_MU_LO:g}..the plan's mu_max)")
+                   help=f"friction coefficient range, uniform (default: the plan's own, from its header; "
+                        f"a version 1 plan: {vf.DEFAULT_MU_LO:g}..its mu_max)")
     p.add_argument("--restitution", type=range_type(1.0), default=None, metavar="LO..HI",
-                   help="restitution range, uniform, within 0..1 (default %g..%g)" % vf.DEFAULT_RESTITUTION)
+                   help="restitution range, uniform, within 0..1 (default: the plan's own; a version 1 "
+                        "plan: %g..%g)" % vf.DEFAULT_RESTITUTION)
     p.add_argument("--calib-error", type=degrees_type(MAX_CALIB_DEG), default=None, metavar="DEG",
                    help=f"per-servo constant angle error, uniform in ±DEG, each servo independently "
-                        f"(default {vf.DEFAULT_CALIB_DEG:g})")
+                        f"(default: the plan's own; a version 1 plan: {vf.DEFAULT_CALIB_DEG:g})")
     p.add_argument("--calib-sweep", action="store_true",
                    help="success against calibration error: a run at each of 0, 2, 5, 8, 11 deg per servo "
                         "(each servo exactly ±DEG, random sign)")
     p.add_argument("--calibration", metavar="TABLE.json", default=None,
-                   help="compare each step with this calibration table's outcomes (a calibrated "
-                        "plan: `plancc compile --json` names its table) instead of the geometric model")
+                   help="compare each step with this calibration table's outcomes instead of the plan's "
+                        "own model (default for a calibrated plan: its table, found in the calibration "
+                        "cache from the plan's header)")
     p.add_argument("--modulo-symmetry", action="store_true",
                    help="count every state that looks the same as the goal as success "
                         "(inferred from the plan when it was compiled so)")

@@ -51,10 +51,11 @@ class Panel(NamedTuple):
     states: tuple           # the expected states after it (State(-1, "?") if unmodelled)
 
 
-def plan_panels(plan: Plan, geom: PartGeometry, rig: Rig, source: str = "plan") -> list[Panel]:
-    """The strip's panels, in order: the loading pose, then every step's end.
+def plan_panels(plan: Plan, geom: PartGeometry, rig: Rig, source: str = "plan", analysis=None) -> list[Panel]:
+    """The strip's panels, in order: the loading pose, then every step's end,
+    with the states `analysis` (default: the plan's geometric model) expects.
     Raises PlanError if the plan was made for another part or rig."""
-    exp = expected_states(plan, geom, rig, source)
+    exp = expected_states(plan, geom, rig, source, analysis)
     start = tuple(rest_states(geom)) if plan.start is None else (plan.start,)
     psi_l, psi_r = palm_angles(plan.load_phi, plan.load_beta)
     panels = [Panel(0, "LOAD", plan.load_phi, plan.load_beta, psi_l, psi_r, None, tuple(sorted(start)))]
@@ -92,9 +93,9 @@ def panel_label(p: Panel, names, unknown_start: bool) -> str:
 
 
 def strip_figure(plan: Plan, geom: PartGeometry, rig: Rig, outline=None, title: str = "",
-                 source: str = "plan", columns: int = COLUMNS):
+                 source: str = "plan", columns: int = COLUMNS, analysis=None):
     """The figure of `plancc draw plan`: one panel per pose (plan_panels)."""
-    panels = plan_panels(plan, geom, rig, source)
+    panels = plan_panels(plan, geom, rig, source, analysis)
     names = geom.edge_names
     cols = max(1, min(columns, len(panels)))
     rows = -(-len(panels) // cols)
@@ -131,9 +132,11 @@ def strip_figure(plan: Plan, geom: PartGeometry, rig: Rig, outline=None, title: 
     return fig
 
 
-def plan_title(plan: Plan, part_name: str, names) -> str:
+def plan_title(plan: Plan, part_name: str, names, model: str | None = None) -> str:
+    """The strip's title; `model` the one the panels were replayed with
+    (default: the plan's own, robust for a v1 plan that does not say)."""
     start = "unknown start (homing)" if plan.start is None else plan.start.label(names)
-    model = "thesis model" if plan.thesis_model else "robust model"
+    model = f"{model or plan.model or 'robust'} model"
     return (f"{part_name}: {start} → {plan.goal.label(names)}, {len(plan.steps)} steps, "
             f"{model}, μ_max {plan.mu_max:g}")
 

@@ -26,7 +26,9 @@ def check_fingerprint(plan: Plan, geom, rig, source: str = "plan") -> None:
 
 
 def plan_analysis(plan: Plan, geom, rig):
-    """The analysis in the plan's own model (thesis or robust) at its mu_max."""
+    """The analysis in the plan's own geometric model (thesis, else robust)
+    at its mu_max (a calibrated plan's model is its calibration table:
+    plancc.api.plan_model)."""
     return analyze(geom, rig, plan.mu_max, model="lemma9" if plan.thesis_model else "quasistatic")
 
 
@@ -68,8 +70,11 @@ def propagate(plan: Plan, analysis, starts) -> list[dict]:
     return out
 
 
-def expected_states(plan: Plan, geom, rig, source: str = "plan") -> list[dict]:
-    """`propagate` from the plan's start set. Raises PlanError if the plan was
-    made for another part or rig (fingerprint)."""
+def expected_states(plan: Plan, geom, rig, source: str = "plan", analysis=None) -> list[dict]:
+    """`propagate` from the plan's start set, through `analysis` (default:
+    the plan's geometric model, plan_analysis). Raises PlanError if the plan
+    was made for another part or rig (fingerprint)."""
     check_fingerprint(plan, geom, rig, source)
-    return propagate(plan, plan_analysis(plan, geom, rig), start_set(plan, geom))
+    if analysis is None:
+        analysis = plan_analysis(plan, geom, rig)
+    return propagate(plan, analysis, start_set(plan, geom))

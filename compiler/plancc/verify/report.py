@@ -58,6 +58,11 @@ def text_report(doc: dict) -> str:
         f"  mu {_range_text(s['mu'])}, e {_range_text(s['restitution'])}, calibration error {cal}, "
         f"start position 0..1, seed {s['seed']}, {s['jobs']} job{'s' if s['jobs'] != 1 else ''}",
     ]
+    if "ranges_from" in s:
+        r = s["ranges_from"]
+        lines.append(f"  ranges from: mu {r['mu']}; e {r['restitution']}; calibration error {r['calib_error_deg']}")
+    if "expected_from" in s:
+        lines.append(f"  expected states from {s['expected_from']}")
     if not s["calib_sweep"]:
         run = doc["runs"][0]
         lines += _run_line(run)
