@@ -722,6 +722,28 @@ static uint8_t plan_fit(struct fw *fw, struct plan_src *src)
 static const uint8_t hdr_off[] FW_ROM = {PLAN_INFO_FIELDS(HDR_OFF)};
 #undef HDR_OFF
 typedef char plan_hdr_fields_below_64[(offsetof(struct plan_hdr, mu_max) < 64u) ? 1 : -1];
+
+/* `plan info`'s last lines: what the plan says it is (docs/console.md) */
+static const char w_models[] FW_ROM = "not recorded\0thesis\0robust\0calibrated\0";
+
+static void plan_info_meta(struct fw *fw, const struct plan_src *src, const struct plan_hdr *h)
+{
+    struct plan_meta m;
+    plan_read_meta(src, h, &m);
+    pr(fw, FW_STR("plan: v" F_U " model " F_ROM), U(h->version), word_at(w_models, m.model));
+    if (h->version == 1u) {
+        pr(fw, FW_STR(", no uncertainty or certificate (v1)\n"));
+        return;
+    }
+    /* the servo error in 1e-2 deg, printed as thousandths of ten */
+    pr(fw, FW_STR(" mu " F_FIX4 ".." F_FIX4 " e " F_FIX4 ".." F_FIX4 " servo " F_MILLI " " F_MILLI " deg\n"),
+       A(m.r[0]), A(m.r[1]), A(m.r[2]), A(m.r[3]), A(m.r[4] * 10), A(m.r[5] * 10));
+    if (m.trials == 0u)
+        pr(fw, FW_STR("plan: not certified\n"));
+    else
+        pr(fw, FW_STR("plan: certified " F_UL "/" F_UL " wilson " F_FIX4 " engine " F_U " seed " F_UL "\n"),
+           A(m.successes), A(m.trials), A(m.wilson), U(m.engine), A(m.seed));
+}
 #endif
 
 static uint8_t cmd_plan(struct fw *fw, char **tok, uint8_t n)
@@ -752,6 +774,7 @@ static uint8_t cmd_plan(struct fw *fw, char **tok, uint8_t n)
 #else
         pr(fw, FW_STR("no (error:" F_U ")\n"), U(fit));
 #endif
+    plan_info_meta(fw, &src, h);
 #else
     out_nl(&fw->out);
 #endif

@@ -27,10 +27,10 @@
     X(E_RIG_LIMIT, 12, "beyond the rig's hard limits")                         \
     X(E_ALARM, 13, "alarm: type unlock first")                                 \
     /* plan format (docs/plan-format.md, "Errors") */                          \
-    X(E_PLAN_SIZE, 20, "plan: length outside 36..448 or not 32+8n")            \
+    X(E_PLAN_SIZE, 20, "plan: length outside 36..448")                         \
     X(E_PLAN_MAGIC, 21, "plan: bad magic")                                     \
     X(E_PLAN_VERSION, 22, "plan: unknown version")                             \
-    X(E_PLAN_STEP_COUNT, 23, "plan: step count 0, over 52 or not matching")    \
+    X(E_PLAN_STEP_COUNT, 23, "plan: step count 0, too many or not matching")   \
     X(E_PLAN_CRC, 24, "plan: bad CRC")                                         \
     X(E_PLAN_RESERVED, 25, "plan: reserved bits or bytes not zero")            \
     X(E_PLAN_EDGES, 26, "plan: edge count outside 3..127")                     \
@@ -39,6 +39,7 @@
     X(E_PLAN_ZERO_RATE, 29, "plan: accel or omega is 0")                       \
     X(E_PLAN_CONE, 30, "plan: point outside the cone's range")                 \
     X(E_PLAN_STEP_SHAPE, 31, "plan: step end point does not fit its kind")     \
+    X(E_PLAN_META, 32, "plan: bad model, uncertainty or certificate")          \
     /* plan against this firmware's settings */                               \
     X(E_PLAN_PHI_MIN, 40, "plan: phi below phi_min")                           \
     X(E_PLAN_PALM_RANGE, 41, "plan: palm angle outside its servo range")       \

@@ -21,10 +21,27 @@ static void read_bytes(const struct plan_src *src, uint16_t off, uint8_t *buf, u
         buf[i] = plan_src_byte(src, (uint16_t)(off + i));
 }
 
+static uint16_t src_u16(const struct plan_src *src, uint16_t off)
+{
+    return (uint16_t)(plan_src_byte(src, off) | (uint16_t)plan_src_byte(src, (uint16_t)(off + 1u)) << 8);
+}
+
+static uint32_t src_u32(const struct plan_src *src, uint16_t off)
+{
+    return src_u16(src, off) | (uint32_t)src_u16(src, (uint16_t)(off + 2u)) << 16;
+}
+
+/* Where the steps start: after the header of the plan's version (byte 4;
+ * plan_decode checked it). */
+static uint16_t steps_base(const struct plan_src *src)
+{
+    return plan_src_byte(src, 4) == 1u ? PLAN_HDR_SIZE : PLAN_HDR_SIZE_V2;
+}
+
 void plan_read_step(const struct plan_src *src, uint8_t index, struct plan_step *st)
 {
     uint8_t b[PLAN_STEP_SIZE];
-    read_bytes(src, (uint16_t)(PLAN_HDR_SIZE + (uint16_t)index * PLAN_STEP_SIZE), b, PLAN_STEP_SIZE);
+    read_bytes(src, (uint16_t)(steps_base(src) + (uint16_t)index * PLAN_STEP_SIZE), b, PLAN_STEP_SIZE);
     st->kind = b[0];
     st->dwell = b[1];
     st->phi = fw_get_u16(b + 2);
@@ -61,6 +78,45 @@ static uint8_t step_shape_ok(const struct plan_step *st, int32_t phi0, int32_t b
     return fw_abs32((kind & 1u) ? a + b : a - b) <= lim;
 }
 
+void plan_read_meta(const struct plan_src *src, const struct plan_hdr *h, struct plan_meta *m)
+{
+    uint8_t i;
+    if (h->version == 1u) {
+        uint8_t *p = (uint8_t *)m;
+        for (i = 0; i < sizeof *m; i++)
+            p[i] = 0;
+        m->model = (h->flags & PLAN_FLAG_THESIS_MODEL) ? 1u : 0u;
+        return;
+    }
+    m->model = plan_src_byte(src, 26);
+    for (i = 0; i < 6u; i++) /* mu lo, hi, e lo, hi, servo left, right: 28..39 */
+        m->r[i] = src_u16(src, (uint16_t)(28u + 2u * i));
+    m->trials = src_u32(src, 40);
+    m->successes = src_u32(src, 44);
+    m->wilson = src_u16(src, 48);
+    m->engine = plan_src_byte(src, 50);
+    m->seed = src_u32(src, 52);
+}
+
+/* The v2 fields (docs/plan-format.md, "Version 2"): a known model that
+ * agrees with flag bit 1, no uncertainty without a model, ordered ranges,
+ * restitution <= 1, servo errors <= 45 deg; a certificate all zeros (not
+ * certified) or with successes <= trials, the bound <= 1 and an engine. */
+static uint8_t meta_ok(const struct plan_src *src, const struct plan_hdr *h)
+{
+    struct plan_meta m;
+    plan_read_meta(src, h, &m);
+    if (m.model > 3u || ((h->flags & PLAN_FLAG_THESIS_MODEL) != 0u) != (m.model == 1u))
+        return 0;
+    if (m.model == 0u && (m.r[0] | m.r[1] | m.r[2] | m.r[3] | m.r[4] | m.r[5]) != 0u)
+        return 0;
+    if (m.r[0] > m.r[1] || m.r[2] > m.r[3] || m.r[3] > 10000u || m.r[4] > 4500u || m.r[5] > 4500u)
+        return 0;
+    if (m.trials == 0u)
+        return (m.successes | m.seed | m.wilson | m.engine) == 0u;
+    return m.successes <= m.trials && m.wilson <= 10000u && m.engine != 0u;
+}
+
 uint8_t plan_decode(const struct plan_src *src, struct plan_hdr *h)
 {
     uint8_t b[PLAN_HDR_SIZE];
@@ -74,13 +130,19 @@ uint8_t plan_decode(const struct plan_src *src, struct plan_hdr *h)
     read_bytes(src, 0, b, PLAN_HDR_SIZE);
     if (b[0] != 'P' || b[1] != 'A' || b[2] != 'L' || b[3] != 'M')
         return E_PLAN_MAGIC;
-    if (b[4] != PLAN_VERSION)
+    h->version = b[4];
+    if (h->version != 1u && h->version != 2u)
         return E_PLAN_VERSION;
     h->flags = b[5];
     h->step_count = b[6];
-    if (h->step_count == 0u || h->step_count > PLAN_MAX_STEPS ||
-        len != (uint16_t)(32u + (uint16_t)h->step_count * PLAN_STEP_SIZE))
-        return E_PLAN_STEP_COUNT;
+    {
+        /* v1: 32 + 8n bytes, n <= 52; v2: 60 + 8n, n <= 48 */
+        uint8_t v2 = h->version == 2u;
+        uint16_t base = v2 ? PLAN_HDR_SIZE_V2 + 4u : PLAN_HDR_SIZE + 4u;
+        if (h->step_count == 0u || h->step_count > (v2 ? PLAN_MAX_STEPS_V2 : PLAN_MAX_STEPS) ||
+            len != (uint16_t)(base + (uint16_t)h->step_count * PLAN_STEP_SIZE))
+            return E_PLAN_STEP_COUNT;
+    }
     for (i = 0; i < (uint16_t)(len - 4u); i++)
         crc = crc32_update(crc, plan_src_byte(src, i));
     {
@@ -90,7 +152,9 @@ uint8_t plan_decode(const struct plan_src *src, struct plan_hdr *h)
     }
     if (~crc != h->id)
         return E_PLAN_CRC;
-    if ((h->flags & 0xF8u) != 0u || b[26] != 0u || b[27] != 0u)
+    /* reserved: v1 bytes 26-27; v2 bytes 27 and 51 */
+    if ((h->flags & 0xF8u) != 0u || b[27] != 0u ||
+        (h->version == 1u ? b[26] : plan_src_byte(src, 51)) != 0u)
         return E_PLAN_RESERVED;
     h->start = b[7];
     h->goal = b[8];
@@ -119,6 +183,8 @@ uint8_t plan_decode(const struct plan_src *src, struct plan_hdr *h)
     beta0 = h->load_beta;
     if (!kin_in_cone(phi0, beta0))
         return E_PLAN_CONE;
+    if (h->version == 2u && !meta_ok(src, h))
+        return E_PLAN_META;
     for (i = 0; i < h->step_count; i++) {
         struct plan_step st;
         plan_read_step(src, (uint8_t)i, &st);

@@ -1,4 +1,4 @@
-"""A small, independent plan.bin v1 encoder and a model of the documented
+"""A small, independent plan.bin v1 encoder (and a reader of v1 and v2 steps) and a model of the documented
 motion profile, written from docs/plan-format.md for the firmware's tests
 (the project's own encoder is compiler/plancc/planfile.py; the tests use it
 too when it exists). Angles in 1e-4 rad, speeds in 1e-3 rad/s, as in the
@@ -41,7 +41,8 @@ def sample_plan(variant: int = 150) -> bytes:
 def decode_steps(plan: bytes):
     load_phi, load_beta, accel = struct.unpack_from("<HhH", plan, 14)
     n = plan[6]
-    steps = [struct.unpack_from("<BBHhH", plan, 28 + 8 * i) for i in range(n)]
+    base = 28 if plan[4] == 1 else 56   # the steps follow the header of the plan's version
+    steps = [struct.unpack_from("<BBHhH", plan, base + 8 * i) for i in range(n)]
     return load_phi * 1e-4, load_beta * 1e-4, accel * 1e-3, [
         (k, d * 0.020, p * 1e-4, b * 1e-4, w * 1e-3) for k, d, p, b, w in steps]
 

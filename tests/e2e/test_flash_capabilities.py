@@ -13,14 +13,14 @@ from plancc.device.flash import Capabilities, Device, check_fits
 from plancc.errors import DeviceError
 from test_host_e2e import _cli, sample_plan
 
-DEFAULT_LINE = ("version 0.2.0 board:host plan:1 steps:52 bytes:448 settings:2 phi_min:0.5000 "
+DEFAULT_LINE = ("version 0.2.0 board:host plan:2 steps:52 bytes:448 settings:2 phi_min:0.5000 "
                 "left:0.5236..3.1416 right:0.0000..2.6180 omega_max:3.000 accel_max:50.000 tick_hz:50 "
                 "rig_phi_min:0.3491")
 
 
 def test_the_version_line_parses_to_the_firmware_units():
     caps = Capabilities.parse(DEFAULT_LINE)
-    assert caps == Capabilities("0.2.0", "host", 1, 52, 448, 5000, (5236, 31416), (0, 26180), 3000, 50000, 50)
+    assert caps == Capabilities("0.2.0", "host", 2, 52, 448, 5000, (5236, 31416), (0, 26180), 3000, 50000, 50)
     assert Capabilities.parse("palmorient 0.1.0 ['help' for help]") is None
 
 
@@ -32,7 +32,17 @@ def test_check_fits_finds_what_the_firmware_would_refuse():
     assert check_fits(plan, caps.__class__(**{**caps.__dict__, "left": (5236, 25000)}))[0] == 41
     assert check_fits(plan, caps.__class__(**{**caps.__dict__, "omega_max": 900}))[0] == 42
     assert check_fits(plan, caps.__class__(**{**caps.__dict__, "accel_max": 1999}))[0] == 43
-    assert check_fits(plan, caps.__class__(**{**caps.__dict__, "plan_version": 2}))[0] == 22
+    # a device reads its plan format and the older ones: a v2 plan is refused by a v1-only firmware
+    from dataclasses import replace
+
+    from plancc.formats.planfile import decode_plan, encode_plan
+
+    v1, v2 = (encode_plan(replace(decode_plan(plan), version=v)) for v in (1, 2))
+    assert caps.plan_version == 2 and check_fits(v2, caps) is None and check_fits(v1, caps) is None
+    assert check_fits(v2, caps.__class__(**{**caps.__dict__, "plan_version": 1}))[0] == 22
+    assert check_fits(v1, caps.__class__(**{**caps.__dict__, "plan_version": 1})) is None
+    # the steps are read where each version has them
+    assert check_fits(v1, caps.__class__(**{**caps.__dict__, "omega_max": 900}))[1].startswith("step 7:")
     assert check_fits(plan, caps.__class__(**{**caps.__dict__, "max_steps": 7}))[0] == 23
     code, why = check_fits(plan, caps.__class__(**{**caps.__dict__, "omega_max": 900}))
     assert why == "step 7: omega 1.000 rad/s > the device's omega_max 0.900"

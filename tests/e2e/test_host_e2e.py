@@ -524,4 +524,4 @@ def test_own_model_agrees_with_plancc_trajectory():
         assert all(abs(x - y) < 1e-9 for x, y in zip(a, b))
     assert struct.unpack_from("<I", data, len(data) - 4)[0] == zlib.crc32(data[:-4])
     # and the same steps as this folder's encoder writes (header fields differ)
-    assert planbin.sample_plan()[28:-4] == data[28:-4]
+    assert data[4] == 2 and planbin.sample_plan()[28:-4] == data[56:-4]   # v1 steps at 28, v2 at 56

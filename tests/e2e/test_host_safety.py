@@ -251,7 +251,7 @@ def test_jog_and_home_say_when_they_are_done(console):
 def test_version_gives_the_firmware_board_plan_format_and_limits(console):
     v = console.cmd("version")
     assert v[-1] == "ok"
-    assert re.fullmatch(r"version 0\.2\.0 board:host plan:1 steps:52 bytes:448 settings:2 phi_min:0\.5000 "
+    assert re.fullmatch(r"version 0\.2\.0 board:host plan:2 steps:52 bytes:448 settings:2 phi_min:0\.5000 "
                         r"left:0\.5236\.\.3\.1416 right:0\.0000\.\.2\.6180 omega_max:3\.000 accel_max:50\.000 "
                         r"tick_hz:50 rig_phi_min:0\.3491", v[0]), v[0]
 

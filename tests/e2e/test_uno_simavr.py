@@ -91,7 +91,7 @@ def test_console_answers(uno_console):
     assert help_lines[-2] == "real-time: ? status, ! hold, ~ resume, Ctrl-X stop" and help_lines[-1] == "ok"
     assert c.cmd("limits")[0].startswith("limits: phi >= 28.65 deg, left 30.00..180.00 deg, right 0.00..150.00 deg")
     assert c.cmd("plan info") == ["plan: none", "ok"]
-    assert c.cmd("version")[0].startswith("version 0.2.0 board:uno plan:1 steps:52 bytes:448 ")
+    assert c.cmd("version")[0].startswith("version 0.2.0 board:uno plan:2 steps:52 bytes:448 ")
     # after a reset the outputs are off until home or run
     assert c.cmd("status")[0].startswith("<Off|phi:?|beta:?|left:?,0.0|right:?,0.0|")
     assert c.cmd("home") == ["ok"]

@@ -83,6 +83,47 @@ uint16_t pb_sample(struct pb *p)
     return pb_finish(p);
 }
 
+static void put32(uint8_t *b, uint32_t v)
+{
+    put16(b, (uint16_t)v);
+    put16(b + 2, (uint16_t)(v >> 16));
+}
+
+/* docs/plan-format.md, "Layout, version 2": bytes 26..55, then the steps */
+uint16_t pb_v2(struct pb *p, uint8_t model, const uint16_t ranges[6], const struct pb_cert *cert)
+{
+    int i;
+    uint8_t *m = p->buf + 26;
+    memmove(p->buf + 56, p->buf + 28, (size_t)(8 * p->n));
+    memset(m, 0, 30);
+    p->buf[4] = 2;
+    if (model == 1)
+        p->buf[5] |= 0x02;
+    else
+        p->buf[5] &= (uint8_t)~0x02;
+    m[0] = model;
+    for (i = 0; i < 6; i++)
+        put16(m + 2 + 2 * i, ranges[i]);
+    if (cert) {
+        put32(p->buf + 40, cert->trials);
+        put32(p->buf + 44, cert->successes);
+        put16(p->buf + 48, cert->wilson);
+        p->buf[50] = cert->engine;
+        put32(p->buf + 52, cert->seed);
+    }
+    p->len = (uint16_t)(60 + 8 * p->n);
+    pb_fix_crc(p->buf, p->len);
+    return p->len;
+}
+
+const uint16_t PB_CALIBRATED_RANGES[6] = {1000, 2000, 0, 3000, 500, 500};
+
+uint16_t pb_sample_v2(struct pb *p)
+{
+    pb_sample(p);
+    return pb_v2(p, 3, PB_CALIBRATED_RANGES, NULL);
+}
+
 /* ---- reference model ---- */
 
 static uint16_t get16(const uint8_t *b) { return (uint16_t)(b[0] | (b[1] << 8)); }
@@ -95,7 +136,7 @@ void ref_from_bytes(const uint8_t *plan, struct ref_plan *rp)
     rp->accel = get16(plan + 18) * 1e-3;
     rp->n = plan[6];
     for (i = 0; i < rp->n && i < 52; i++) {
-        const uint8_t *s = plan + 28 + 8 * i;
+        const uint8_t *s = plan + (plan[4] == 2 ? 56 : 28) + 8 * i;
         rp->st[i].dwell = s[1] * 0.020;
         rp->st[i].phi = get16(s + 2) * 1e-4;
         rp->st[i].beta = (int16_t)get16(s + 4) * 1e-4;

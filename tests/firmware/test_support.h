@@ -32,6 +32,20 @@ void pb_fix_crc(uint8_t *buf, uint16_t len);
 /* A plan with every step kind, trapezoid and triangle profiles, a zero-length
  * step and dwells (the one the tests use when tests/vectors/ is empty). */
 uint16_t pb_sample(struct pb *p);
+/* The finished (v1) plan in *p rewritten as version 2 (docs/plan-format.md):
+ * the steps 28 bytes later, bytes 26..55 with `model` (flag bit 1 set to
+ * match), `ranges` (mu lo, hi, e lo, hi in 1e-4, servo left, right in 1e-2
+ * deg) and the certificate (NULL: not certified); returns the length. */
+struct pb_cert {
+    uint32_t trials, successes, seed;
+    uint16_t wilson;
+    uint8_t engine;
+};
+uint16_t pb_v2(struct pb *p, uint8_t model, const uint16_t ranges[6], const struct pb_cert *cert);
+/* mu 0.1..0.2, e 0..0.3, +-5 deg on each servo */
+extern const uint16_t PB_CALIBRATED_RANGES[6];
+/* pb_sample as a v2 plan of the calibrated model, not certified */
+uint16_t pb_sample_v2(struct pb *p);
 
 /* ---- the reference model (doubles, radians, seconds) ---- */
 struct ref_plan {

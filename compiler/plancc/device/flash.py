@@ -293,9 +293,11 @@ def check_fits(plan: bytes, caps: Capabilities) -> tuple[int, str] | None:
     firmware's error code, or None. The same checks, in the same order and
     in the same integers, as the firmware's plan_check_limits (plan.c);
     the step duration (code 44) is left to the device."""
+    from plancc.formats.planfile import HEADER_SIZES
+
     version, step_count = plan[4], plan[6]
-    if version != caps.plan_version:
-        return 22, f"plan format {version}, the device reads format {caps.plan_version}"
+    if version > caps.plan_version:   # a device reads its format and every older one
+        return 22, f"plan format {version}, the device reads formats up to {caps.plan_version}"
     if step_count > caps.max_steps or len(plan) > caps.max_bytes:
         return 23, f"{step_count} steps / {len(plan)} bytes, the device takes {caps.max_steps} / {caps.max_bytes}"
     load_phi, load_beta, accel = struct.unpack_from("<HhH", plan, 14)
@@ -316,7 +318,7 @@ def check_fits(plan: bytes, caps: Capabilities) -> tuple[int, str] | None:
     if bad:
         return bad
     for i in range(step_count):
-        _kind, _dwell, phi, beta, omega = struct.unpack_from("<BBHhH", plan, 28 + 8 * i)
+        _kind, _dwell, phi, beta, omega = struct.unpack_from("<BBHhH", plan, HEADER_SIZES[version] + 8 * i)
         bad = point(f"step {i + 1}", phi, beta)
         if bad:
             return bad

@@ -76,15 +76,22 @@ static void boot(void)
     fake_clear_output();
 }
 
+/* A plan stored as an upload would store it. */
+static void store_plan(const struct pb *pp)
+{
+    struct pb p = *pp;
+    uint8_t slot = store_upload_slot(&fw.st);
+    TEST_ASSERT_EQUAL(E_OK, store_write(store_slot_base(slot), p.buf, p.len));
+    TEST_ASSERT_EQUAL(E_OK, store_commit(&fw.st, slot, p.len, crc32_buf(p.buf, (uint16_t)(p.len - 4))));
+    fw_reload_plan(&fw);
+}
+
 /* The sample plan (test_support) stored as an upload would store it. */
 static void store_sample_plan(void)
 {
     struct pb p;
-    uint8_t slot = store_upload_slot(&fw.st);
     pb_sample(&p);
-    TEST_ASSERT_EQUAL(E_OK, store_write(store_slot_base(slot), p.buf, p.len));
-    TEST_ASSERT_EQUAL(E_OK, store_commit(&fw.st, slot, p.len, crc32_buf(p.buf, (uint16_t)(p.len - 4))));
-    fw_reload_plan(&fw);
+    store_plan(&p);
 }
 
 static int ends_with(const char *s, const char *tail)
@@ -310,6 +317,37 @@ static void test_speed_set_limits(void)
     TEST_ASSERT_EQUAL(100, fake.tick_hz);
 }
 
+/* `plan info` says what the plan is (docs/console.md): for v2 the model,
+ * the ranges and the certificate, for v1 what v1 knows. */
+static void test_plan_info_prints_the_model_ranges_and_certificate(void)
+{
+    struct pb p;
+    const char *out;
+    const struct pb_cert c = {100000, 99874, 1, 9985, 2};
+    pb_sample_v2(&p);
+    store_plan(&p);
+    out = cmd("plan info");
+    TEST_ASSERT_NOT_NULL(strstr(out, "plan: id "));
+    TEST_ASSERT_NOT_NULL(strstr(out, " bytes 124 steps 8 "));
+    TEST_ASSERT_NOT_NULL(strstr(out, "fits yes\r\nplan: v2 model calibrated mu 0.1000..0.2000 e 0.0000..0.3000 "
+                                     "servo 5.000 5.000 deg\r\nplan: not certified\r\nok\r\n"));
+    pb_sample(&p);
+    pb_v2(&p, 1, PB_CALIBRATED_RANGES, &c);
+    store_plan(&p);
+    out = cmd("plan info");
+    TEST_ASSERT_NOT_NULL(strstr(out, "plan: v2 model thesis mu 0.1000..0.2000"));
+    TEST_ASSERT_NOT_NULL(strstr(out, "\r\nplan: certified 99874/100000 wilson 0.9985 engine 2 seed 1\r\nok\r\n"));
+    pb_sample(&p);
+    store_plan(&p);
+    TEST_ASSERT_NOT_NULL(strstr(cmd("plan info"), "fits yes\r\nplan: v1 model not recorded, no uncertainty or "
+                                                  "certificate (v1)\r\nok\r\n"));
+    pb_sample(&p);
+    p.buf[5] |= 0x02; /* v1's thesis flag */
+    pb_fix_crc(p.buf, p.len);
+    store_plan(&p);
+    TEST_ASSERT_NOT_NULL(strstr(cmd("plan info"), "plan: v1 model thesis, no uncertainty"));
+}
+
 static void test_plan_commands_without_a_plan(void)
 {
     TEST_ASSERT_EQUAL_STRING("plan: none\r\nok\r\n", cmd("plan info"));
@@ -494,7 +532,7 @@ static void test_jog_and_home_report_when_done(void)
 
 static void test_version_reports_the_limits(void)
 {
-    TEST_ASSERT_EQUAL_STRING("version " FW_VERSION " board:host plan:1 steps:52 bytes:448 settings:2 phi_min:0.5000 "
+    TEST_ASSERT_EQUAL_STRING("version " FW_VERSION " board:host plan:2 steps:52 bytes:448 settings:2 phi_min:0.5000 "
                              "left:0.5236..3.1416 right:0.0000..2.6180 omega_max:3.000 accel_max:50.000 tick_hz:50 "
                              "rig_phi_min:0.3491\r\nok\r\n",
                              cmd("version"));
@@ -733,6 +771,7 @@ int main(void)
     RUN_TEST(test_crlf_is_one_line_end);
     RUN_TEST(test_speed_set_limits);
     RUN_TEST(test_plan_commands_without_a_plan);
+    RUN_TEST(test_plan_info_prints_the_model_ranges_and_certificate);
     RUN_TEST(test_wild_pulses_are_refused);
     RUN_TEST(test_raw_pulse_ramps_at_the_jog_speed);
     RUN_TEST(test_rig_limits_that_set_cannot_pass);

@@ -317,6 +317,38 @@ static void test_bad_plans_are_refused_and_the_old_one_stays(void)
     TEST_ASSERT_EQUAL_HEX32(id_of(&pa), fw.plan.id);
 }
 
+/* version 2 plans: a bad model or certificate refused (error 32) with the
+ * old plan kept; a good one committed, also after a v1 one, and back */
+static void test_v2_plans_upload_and_bad_ones_are_refused(void)
+{
+    struct reply r;
+    struct pb v2, bad;
+    const struct pb_cert c = {10, 11, 0, 5000, 2}; /* more successes than trials */
+    plans();
+    TEST_ASSERT_EQUAL('A', upload(pa.buf, pa.len, id_of(&pa), NULL).kind);
+    pb_sample(&bad);
+    pb_v2(&bad, 3, PB_CALIBRATED_RANGES, &c);
+    r = upload(bad.buf, bad.len, id_of(&bad), NULL);
+    TEST_ASSERT_EQUAL('F', r.kind);
+    TEST_ASSERT_EQUAL(E_PLAN_META, r.code);
+    pb_sample(&bad);
+    pb_v2(&bad, 7, PB_CALIBRATED_RANGES, NULL); /* no such model */
+    r = upload(bad.buf, bad.len, id_of(&bad), NULL);
+    TEST_ASSERT_EQUAL('F', r.kind);
+    TEST_ASSERT_EQUAL(E_PLAN_META, r.code);
+    TEST_ASSERT_EQUAL_HEX32(id_of(&pa), fw.plan.id);
+    pb_sample_v2(&v2);
+    r = upload(v2.buf, v2.len, id_of(&v2), NULL);
+    TEST_ASSERT_EQUAL('A', r.kind);
+    TEST_ASSERT_EQUAL_HEX32(id_of(&v2), fw.plan.id);
+    TEST_ASSERT_EQUAL(2, fw.plan.version);
+    boot();
+    TEST_ASSERT_EQUAL_HEX32(id_of(&v2), fw.plan.id);
+    TEST_ASSERT_EQUAL(2, fw.plan.version);
+    TEST_ASSERT_EQUAL('A', upload(pbb.buf, pbb.len, id_of(&pbb), NULL).kind);
+    TEST_ASSERT_EQUAL(1, fw.plan.version);
+}
+
 static void test_protocol_errors(void)
 {
     struct reply r;
@@ -414,6 +446,7 @@ int main(void)
     RUN_TEST(test_every_bit_flip_of_every_frame);
     RUN_TEST(test_truncation_garbage_duplicates_reordering);
     RUN_TEST(test_bad_plans_are_refused_and_the_old_one_stays);
+    RUN_TEST(test_v2_plans_upload_and_bad_ones_are_refused);
     RUN_TEST(test_protocol_errors);
     RUN_TEST(test_upload_mode_times_out);
     RUN_TEST(test_upload_refused_while_moving);

@@ -55,6 +55,67 @@ static long long json_plan_id(const char *bin)
     return strtoll(p + 2, NULL, 16);
 }
 
+/* The text after `key` in `j`, or NULL. */
+static const char *after(const char *j, const char *key)
+{
+    const char *p = j ? strstr(j, key) : NULL;
+    return p ? p + strlen(key) : NULL;
+}
+
+static long json_long(const char *from, const char *key)
+{
+    const char *p = after(from, key);
+    TEST_ASSERT_NOT_NULL_MESSAGE(p, key);
+    return strtol(p, NULL, 10);
+}
+
+/* The version, the model, the ranges and the certificate plan_read_meta
+ * gives agree with the vector's JSON (plancc show --json: the Python
+ * decoder's reading of the same bytes). */
+static void check_meta_against_json(const char *name, const struct plan_src *src, const struct plan_hdr *h)
+{
+    const char *j = read_json(name), *p, *u, *c;
+    static const char *const models[] = {"null", "\"thesis\"", "\"robust\"", "\"calibrated\""};
+    struct plan_meta m;
+    int model = -1, i;
+    TEST_ASSERT_EQUAL_INT_MESSAGE(json_long(j, "\"version\": "), h->version, name);
+    plan_read_meta(src, h, &m);
+    p = after(j, "\"model\": ");
+    TEST_ASSERT_NOT_NULL_MESSAGE(p, name);
+    for (i = 0; i < 4; i++)
+        if (strncmp(p, models[i], strlen(models[i])) == 0)
+            model = i;
+    TEST_ASSERT_EQUAL_INT_MESSAGE(model, m.model, name);
+    u = after(j, "\"uncertainty\": ");
+    TEST_ASSERT_NOT_NULL_MESSAGE(u, name);
+    if (strncmp(u, "null", 4) == 0) {
+        for (i = 0; i < 6; i++)
+            TEST_ASSERT_EQUAL_INT_MESSAGE(0, m.r[i], name);
+    } else {
+        static const char *const keys[] = {"\"mu\": [", "\"restitution\": [", "\"servo_error_deg\": ["};
+        for (i = 0; i < 3; i++) {
+            char *e;
+            double lo = strtod(after(u, keys[i]), &e), hi = strtod(e + 1, NULL), scale = i == 2 ? 100.0 : 1e4;
+            TEST_ASSERT_EQUAL_INT_MESSAGE(lround(lo * scale), m.r[2 * i], name);
+            TEST_ASSERT_EQUAL_INT_MESSAGE(lround(hi * scale), m.r[2 * i + 1], name);
+        }
+    }
+    c = after(j, "\"certificate\": ");
+    TEST_ASSERT_NOT_NULL_MESSAGE(c, name);
+    if (strncmp(c, "null", 4) == 0) {
+        TEST_ASSERT_EQUAL_INT_MESSAGE(0, m.trials, name);
+    } else {
+        const char *engine = after(c, "\"engine\": ");
+        long code = strncmp(engine, "\"native\"", 8) == 0 ? 2 : strncmp(engine, "\"pymunk\"", 8) == 0 ? 1
+                                                                                         : strtol(engine, NULL, 10);
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE((uint32_t)json_long(c, "\"trials\": "), m.trials, name);
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE((uint32_t)json_long(c, "\"successes\": "), m.successes, name);
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE((uint32_t)json_long(c, "\"seed\": "), m.seed, name);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(lround(strtod(after(c, "\"wilson_lower\": "), NULL) * 1e4), m.wilson, name);
+        TEST_ASSERT_EQUAL_INT_MESSAGE(code, m.engine, name);
+    }
+}
+
 static void test_every_vector_decodes_as_its_json_says(void)
 {
     int i;
@@ -75,6 +136,7 @@ static void test_every_vector_decodes_as_its_json_says(void)
             TEST_ASSERT_EQUAL_INT_MESSAGE(E_OK, err, names[i]);
             if (id >= 0)
                 TEST_ASSERT_EQUAL_HEX32_MESSAGE((uint32_t)id, h.id, names[i]);
+            check_meta_against_json(names[i], &src, &h);
         }
     }
 }
@@ -166,6 +228,27 @@ static int read_csv(const char *path, struct csv *c, char *why)
     return 1;
 }
 
+/* Both versions are there: the v1 files and their v2 twins (tests/vectors/README.md). */
+static void test_the_vectors_have_both_versions(void)
+{
+    int i, v1 = 0, v2 = 0, certified = 0;
+    if (n_vectors == 0)
+        TEST_IGNORE_MESSAGE("no tests/vectors/*.bin");
+    for (i = 0; i < n_vectors; i++) {
+        uint8_t buf[1024];
+        long n = read_file(names[i], buf, sizeof buf);
+        if (n > 4 && buf[4] == 1)
+            v1++;
+        if (n > 4 && buf[4] == 2)
+            v2++;
+        if (n > 56 && buf[4] == 2 && (buf[40] | buf[41] | buf[42] | buf[43]) != 0)
+            certified++;
+    }
+    TEST_ASSERT_TRUE_MESSAGE(v1 >= 3, "fewer than three version 1 vectors");
+    TEST_ASSERT_TRUE_MESSAGE(v2 >= 3, "fewer than three version 2 vectors");
+    TEST_ASSERT_TRUE_MESSAGE(certified >= 1, "no certified version 2 vector");
+}
+
 static void test_executor_follows_every_vector_trajectory(void)
 {
     int i, compared = 0;
@@ -233,6 +316,7 @@ int main(void)
     n_vectors = vec_list(names, MAX_VECTORS);
     UNITY_BEGIN();
     RUN_TEST(test_every_vector_decodes_as_its_json_says);
+    RUN_TEST(test_the_vectors_have_both_versions);
     RUN_TEST(test_executor_follows_every_vector_trajectory);
     return UNITY_END();
 }
