@@ -156,3 +156,17 @@ def test_verify_of_a_v1_plan_keeps_the_old_defaults(cache, tmp_path):
     s = verify_json([HOUSE, ROOT / "tests/vectors/house-known-a-to-e-v2.bin"], tmp_path)["settings"]
     assert (s["mu"], s["restitution"], s["calib_error_deg"]) == ([0.02, 0.2], [0.1, 0.1], 0.0)
     assert "raised to 0.02" in s["ranges_from"]["mu"]
+
+
+def test_draw_shadows_of_a_calibrated_plan_uses_its_table(cache, tmp_path, capsys, monkeypatch):
+    assert main(["draw", "shadows", str(HOUSE), str(cache[0]), "-o", str(tmp_path / "s.svg")]) == 0
+    monkeypatch.setenv("PLANCC_CACHE_DIR", str(tmp_path / "empty"))
+    assert main(["draw", "shadows", str(HOUSE), str(cache[0]), "-o", str(tmp_path / "s.svg")]) == 2
+    assert "--calibration TABLE.json" in capsys.readouterr().err
+    assert main(["draw", "shadows", str(HOUSE), str(cache[0]), "-o", str(tmp_path / "s.svg"),
+                 "--calibration", cache[2]]) == 0
+
+
+def test_show_calibration_needs_part(cache, capsys):
+    assert main(["show", str(cache[0]), "--calibration", cache[2]]) == 2
+    assert "needs --part" in capsys.readouterr().err

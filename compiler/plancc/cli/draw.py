@@ -90,8 +90,9 @@ def _cmd_shadows(args) -> int:
     title = f"{part.name}: equivalence-region shadows"
     if args.plan is not None:
         plan = _plan(args.plan)
+        analysis, _model, _where = api.plan_model(plan, geom, rig, args.plan, args.calibration)
         start = set(rests) if plan.start is None else {plan.start}
-        exp = [start] + [set(e["states"]) for e in expected_states(plan, geom, rig, args.plan)]
+        exp = [start] + [set(e["states"]) for e in expected_states(plan, geom, rig, args.plan, analysis)]
         way = waypoints(plan)
         title += f" and the plan's path (0 = loading pose, {len(plan.steps)} steps)"
     save_figure(shadows_figure(geom, states, rig.tilt_phi_range()[0], title, way, exp), args.output)
@@ -145,5 +146,7 @@ def add_draw_parser(subparsers):
     p.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
     p.add_argument("--state", metavar="EDGE:PALM", action="append", default=None,
                    help="draw only this rest state (repeatable; default: every rest state)")
+    p.add_argument("--calibration", metavar="TABLE.json", default=None,
+                   help="with a calibrated plan: its table (default: found in the calibration cache)")
     p.set_defaults(run=_cmd_shadows)
     return d

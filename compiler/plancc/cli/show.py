@@ -32,7 +32,7 @@ def _with_part(plan: Plan, pid: int, args):
 
     part, rig = api.load_part_and_rig(args.part, args.rig)
     names = part.geometry.edge_names
-    analysis, model, where = api.plan_model(plan, part.geometry, rig, args.plan, args.calibration)
+    analysis, model, where = api.plan_model(plan, part.geometry, rig, args.plan, getattr(args, "calibration", None))
     doc = show_json(plan, pid, names)
     for row, exp in zip(doc["steps"], expected_states(plan, part.geometry, rig, args.plan, analysis)):
         row["expected"] = [s.label(names) if s.edge >= 0 else "?" for s in exp["states"]]
@@ -43,6 +43,8 @@ def _with_part(plan: Plan, pid: int, args):
 
 
 def _cmd_show(args) -> int:
+    if getattr(args, "calibration", None) is not None and not getattr(args, "part", None):
+        raise ArgumentError("plancc show", "--calibration", "replays the plan, so it needs --part PART.json")
     plan, pid = api.load_plan(args.plan)
     names = None
     if getattr(args, "part", None):
