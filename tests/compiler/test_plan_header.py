@@ -170,3 +170,13 @@ def test_draw_shadows_of_a_calibrated_plan_uses_its_table(cache, tmp_path, capsy
 def test_show_calibration_needs_part(cache, capsys):
     assert main(["show", str(cache[0]), "--calibration", cache[2]]) == 2
     assert "needs --part" in capsys.readouterr().err
+
+
+def test_a_plan_that_would_not_fit_is_unreachable_with_the_reason_not_truncated(monkeypatch, capsys):
+    import plancc.planning.planner as planner_module
+
+    monkeypatch.setattr(planner_module, "MAX_STEPS", 5)
+    code = main(["compile", str(HOUSE), "--model", "thesis", "--goal", "a:left", "-q"])
+    err = capsys.readouterr().err
+    assert code == 3 and err.count("\n") == 1
+    assert "more than a plan file holds (5)" in err
