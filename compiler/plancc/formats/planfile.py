@@ -413,9 +413,9 @@ def encode_plan(plan: Plan) -> bytes:
 
 
 def decode_plan(data: bytes, source: str = "plan") -> Plan:
-    """Decode and validate plan.bin bytes; every problem raises
-    PlanError(source, place, problem) with place "(file)", "header", "crc" or
-    "step K" (steps numbered from 1)."""
+    """Decode and validate plan.bin bytes of version 1 or 2; every problem
+    raises PlanError(source, place, problem) with place "(file)", "header",
+    "crc", "certificate" or "step K" (steps numbered from 1)."""
     data = bytes(data)
     size = len(data)
     if size < MIN_SIZE:
