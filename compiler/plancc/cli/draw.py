@@ -42,8 +42,10 @@ def _cmd_plan(args) -> int:
     picture_format(args.output)
     part, rig = api.load_part_and_rig(args.part, args.rig)
     plan = _plan(args.plan)
+    analysis, model, _where = api.plan_model(plan, part.geometry, rig, args.plan, args.calibration)
     fig = strip_figure(plan, part.geometry, rig, part.vertices,
-                       plan_title(plan, part.name, part.geometry.edge_names), args.plan, args.columns)
+                       plan_title(plan, part.name, part.geometry.edge_names, model), args.plan, args.columns,
+                       analysis)
     save_figure(fig, args.output)
     return 0
 
@@ -88,8 +90,9 @@ def _cmd_shadows(args) -> int:
     title = f"{part.name}: equivalence-region shadows"
     if args.plan is not None:
         plan = _plan(args.plan)
+        analysis, _model, _where = api.plan_model(plan, geom, rig, args.plan, args.calibration)
         start = set(rests) if plan.start is None else {plan.start}
-        exp = [start] + [set(e["states"]) for e in expected_states(plan, geom, rig, args.plan)]
+        exp = [start] + [set(e["states"]) for e in expected_states(plan, geom, rig, args.plan, analysis)]
         way = waypoints(plan)
         title += f" and the plan's path (0 = loading pose, {len(plan.steps)} steps)"
     save_figure(shadows_figure(geom, states, rig.tilt_phi_range()[0], title, way, exp), args.output)
@@ -119,6 +122,8 @@ def add_draw_parser(subparsers):
     p.add_argument("--rig", metavar="RIG.json", default=None,
                    help="the rig the plan was made for (default: the thesis rig)")
     p.add_argument("--columns", type=int_type(1, 50, "--columns"), default=5, metavar="N", help="panels per row (default 5)")
+    p.add_argument("--calibration", metavar="TABLE.json", default=None,
+                   help="a calibrated plan's table (default: found in the calibration cache from the header)")
     p.set_defaults(run=_cmd_plan)
 
     p = sub.add_parser("graph", help="the transition graph (states, tilt arcs with their phi intervals)",
@@ -141,5 +146,7 @@ def add_draw_parser(subparsers):
     p.add_argument("--rig", metavar="RIG.json", default=None, help="rig parameters (default: the thesis rig)")
     p.add_argument("--state", metavar="EDGE:PALM", action="append", default=None,
                    help="draw only this rest state (repeatable; default: every rest state)")
+    p.add_argument("--calibration", metavar="TABLE.json", default=None,
+                   help="with a calibrated plan: its table (default: found in the calibration cache)")
     p.set_defaults(run=_cmd_shadows)
     return d
