@@ -260,6 +260,7 @@ def compile_engine(monkeypatch, tmp_path):
         from plancc.model.states import State
 
         made["engine"] = FakeEngine(State(*goal), mu_fail)
+        made["engine"].name = "pymunk"   # a name the plan header can store
         return made["engine"]
 
     return arm
@@ -285,6 +286,11 @@ def test_compile_certifies_and_caches_the_certificate(capsys, compile_engine, tm
     assert (c["certified"], c["trials"], c["successes"], c["starts"]) == (True, 400, 400, "both")
     assert c["mu"] == [0.1, 0.2] and c["restitution"] == [0.0, 0.3] and c["calib_error_deg"] == 5.0
     assert out_file.exists() and eng.calls == 400
+    from plancc.formats.planfile import read_plan
+
+    stored = read_plan(out_file).certificate        # in the plan's header too
+    assert (stored.trials, stored.successes, stored.engine, stored.seed) == (400, 400, "pymunk", 0)
+    assert stored.wilson_lower == pytest.approx(c["lower"], abs=1e-4)
     # warm: the same plan, uncertainty, engine and seed: the cached certificate, no trial
     code, out, err = compile_cli(capsys, *HOUSE_THESIS, "--certify", "-o", out_file)
     assert code == 0 and eng.calls == 400

@@ -110,6 +110,20 @@ def certify_of(args, part, planner, res, start):
     return planner2, last.result, last.certificate, rounds
 
 
+def with_header_certificate(res, cert):
+    """`res` whose plan carries `cert` in its header (plan.bin version 2,
+    docs/plan-format.md); the certificate was measured on the plan without it."""
+    import dataclasses
+
+    from plancc.formats.planfile import with_certificate
+    from plancc.formats.planmeta import Certificate
+
+    if res.plan.version != 2:
+        return res
+    stored = Certificate(cert.trials, cert.successes, cert.lower, cert.engine, cert.seed)
+    return dataclasses.replace(res, plan=with_certificate(res.plan, stored))
+
+
 def not_certified_reason(args, part, goal, cert, rounds) -> str:
     tries = sum(r.result is not None for r in rounds)
     again = (f" (after {tries} plans, each planned again without the cells its failed trials passed)"
@@ -273,7 +287,7 @@ def run_compile(args) -> int:
                 _p, got, c, _rounds = certify_of(args, part, planner, r, start)
                 certs[r.goal] = c
                 if got is not None and c.certified:
-                    results[i] = got
+                    results[i] = with_header_certificate(got, c)
         goals = []
         for r in results:
             d = result_json(part, planner, r)
@@ -308,7 +322,7 @@ def run_compile(args) -> int:
         planner, got, cert, rounds = certify_of(args, part, planner, res, start)
         if got is None or not cert.certified:
             raise UnreachableGoal(not_certified_reason(args, part, res.goal, cert, rounds))
-        res = got
+        res = with_header_certificate(got, cert)
     data = encode_plan(res.plan)
     if args.output:
         write_file(args.output, data, "wb")
