@@ -48,6 +48,19 @@ def load_inputs(part_path, rig_path=None, mu_max=None):
     return part, rig, mu_max
 
 
+def measured_of(rig_path) -> dict:
+    """The measured keys of a rig file (plancc rig calibrate,
+    docs/rig-format.md): mu_range and restitution_range as (lo, hi),
+    calib_error_deg; only those the file has. RigError as load_rig."""
+    from plancc.formats.rigfile import read_rig_dict
+
+    data = read_rig_dict(rig_path)
+    out = {k: (float(data[k][0]), float(data[k][1])) for k in ("mu_range", "restitution_range") if k in data}
+    if "calib_error_deg" in data:
+        out["calib_error_deg"] = float(data["calib_error_deg"])
+    return out
+
+
 def part_extent(part) -> float:
     """The part's largest extent: the longest distance between two hull vertices."""
     import numpy as np

@@ -318,3 +318,26 @@ def test_compile_all_goals_lists_candidates_unless_asked_to_certify(capsys, comp
     eng = compile_engine((0, "left"), 1.0)
     code, out, err = compile_cli(capsys, ROOT / "parts/house.json", "--model", "thesis", "--all-goals", "--quiet")
     assert code == 0 and eng.calls == 0 and "not certified" in out
+
+
+# ---------------------------------------------------------------- the measured rig is the declared uncertainty
+
+def test_compile_takes_the_uncertainty_from_the_measured_rig(tmp_path):
+    from plancc.cli.compile import uncertainty_of
+    from plancc.cli.main import _build_parser as build_parser
+
+    rig = tmp_path / "rig.json"
+    rig.write_text(json.dumps({"mu_range": [0.12, 0.18], "restitution_range": [0.05, 0.25],
+                               "calib_error_deg": 3.0}))
+    parser = build_parser()
+    args = parser.parse_args(["compile", str(ROOT / "parts/house.json"), "--rig", str(rig)])
+    u = uncertainty_of(args, 0.2)
+    assert (u.mu, u.restitution, u.calib_error_deg) == ((0.12, 0.18), (0.05, 0.25), 3.0)
+    # options still win
+    args = parser.parse_args(["compile", str(ROOT / "parts/house.json"), "--rig", str(rig),
+                              "--mu-range", "0.1..0.2", "--calib-error", "5"])
+    u = uncertainty_of(args, 0.2)
+    assert (u.mu, u.restitution, u.calib_error_deg) == ((0.1, 0.2), (0.05, 0.25), 5.0)
+    # no rig file: the defaults
+    u = uncertainty_of(parser.parse_args(["compile", str(ROOT / "parts/house.json")]), 0.2)
+    assert (u.mu, u.restitution, u.calib_error_deg) == ((0.1, 0.2), (0.0, 0.3), 5.0)

@@ -19,12 +19,14 @@ def add_calibration_options(c) -> None:
     """The options of the calibrated model (docs/calibration.md)."""
     g = c.add_argument_group("calibrated model (docs/calibration.md)")
     g.add_argument("--mu-range", type=range_type(), default=None, metavar="LO..HI",
-                   help="friction the machine may have (default: tan(calib error) rounded up "
-                        "to 0.05 .. mu_max, e.g. 0.1..0.2)")
-    g.add_argument("--restitution-range", type=range_type(1.0), default=(0.0, 0.3), metavar="LO..HI",
-                   help="restitution the machine may have (default: 0..0.3)")
-    g.add_argument("--calib-error", type=nonnegative_number, default=5.0, metavar="DEG",
-                   help="each servo's constant angle error, up to +-DEG (default: 5)")
+                   help="friction the machine may have (default: the rig file's measured mu_range, "
+                        "else tan(calib error) rounded up to 0.05 .. mu_max, e.g. 0.1..0.2)")
+    g.add_argument("--restitution-range", type=range_type(1.0), default=None, metavar="LO..HI",
+                   help="restitution the machine may have (default: the rig file's restitution_range, "
+                        "else 0..0.3)")
+    g.add_argument("--calib-error", type=nonnegative_number, default=None, metavar="DEG",
+                   help="each servo's constant angle error, up to +-DEG (default: the rig file's "
+                        "calib_error_deg, else 5)")
     g.add_argument("--calib-trials", type=int_type(1, 100000, "--calib-trials"), default=None, metavar="N",
                    help="simulated tilts per sampled opening (default: 12)")
     g.add_argument("--calib-step", type=nonnegative_number, default=None, metavar="DEG",
@@ -141,9 +143,15 @@ def certificate_text(c) -> str:
 
 
 def uncertainty_of(args, mu_max: float):
-    """The calibration's Uncertainty from the command line."""
-    return api.make_uncertainty(mu_max, mu_range=args.mu_range, restitution_range=args.restitution_range,
-                                calib_error_deg=args.calib_error, trials=args.calib_trials,
+    """The calibration's Uncertainty from the command line; what it does not
+    give, from the rig file's measured keys (plancc rig calibrate,
+    docs/rig-setup.md), else the defaults."""
+    measured = api.measured_of(args.rig) if args.rig else {}
+    mu_range = args.mu_range or measured.get("mu_range")
+    restitution_range = args.restitution_range or measured.get("restitution_range") or (0.0, 0.3)
+    calib = args.calib_error if args.calib_error is not None else measured.get("calib_error_deg", 5.0)
+    return api.make_uncertainty(mu_max, mu_range=mu_range, restitution_range=restitution_range,
+                                calib_error_deg=calib, trials=args.calib_trials,
                                 fine_deg=args.calib_step, coarse_deg=args.calib_coarse,
                                 slow_omega=args.calib_slow, seed=args.calib_seed)
 

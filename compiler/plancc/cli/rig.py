@@ -189,9 +189,8 @@ def _cmd_calibrate(args) -> int:
     print("measured: " + json.dumps(changes))
     write_file(out, text)
     print(f"wrote {out}: mu_range, restitution_range, calib_error_deg, gravity {gravity:g} {units}/s^2, slip_deg")
-    lo2, hi2 = math.floor(lo * 100) / 100, math.ceil(hi * 100) / 100   # rounded outwards
-    print(f"compile with: plancc PART.json --rig {out} --mu-range {lo2:.2f}..{hi2:.2f} --restitution-range "
-          f"{restitution[0]:g}..{restitution[1]:g} --calib-error {calib:g}")
+    print(f"compile with: plancc PART.json --rig {out}   (its mu_range, restitution_range and "
+          f"calib_error_deg are the uncertainty the plan is made and certified for)")
     return 0
 
 
