@@ -27,8 +27,29 @@ def calibrated_reason(planner, starts, target) -> str:
     return ("no plan on the calibrated transitions: in the simulated rig no sequence of "
             "tilts brings every start state there over the declared uncertainty "
             f"({100 * planner.calibration.certain_share():.0f} % of the calibrated openings are "
-            "certain); the thesis' model " + (f"has a plan (--model thesis{flag})" if thesis else
-                                               "has none either"))
+            "certain)" + separation_text(planner, starts, target) + "; the thesis' model "
+            + (f"has a plan (--model thesis{flag})" if thesis else "has none either"))
+
+
+def separation_text(planner, starts, target) -> str:
+    """Which start states the calibrated motions cannot bring there
+    together: the most of them one plan takes into the goal, and the rest
+    (none of the largest sets holds them), from the whole backchaining."""
+    names = planner.geom.edge_names
+    starts = frozenset(starts)
+    sets = [s & starts for s in planner.search.covered(frozenset(target))]
+    if not sets or len(starts) < 2:
+        return ""
+    best = max(sets, key=len)
+    if not best:
+        return "; no calibrated motion brings any start state there"
+    together = sorted(best)
+    never = sorted(starts - frozenset().union(*sets))
+    text = (f"; at most {len(best)} of the {len(starts)} start states go there together "
+            f"(e.g. {', '.join(s.label(names) for s in together)})")
+    if never:
+        text += f"; no calibrated motion brings {', '.join(s.label(names) for s in never)} there at all"
+    return text
 
 
 def friction_reason(planner, goal, starts, target) -> str | None:

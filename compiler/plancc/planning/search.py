@@ -252,6 +252,30 @@ class SetSearch:
                     heapq.heappush(heap, (k, next(tie), pred, entry_back))
         return None
 
+    def covered(self, goal: frozenset) -> list[frozenset]:
+        """The maximal start sets that some plan brings into `goal`, the
+        largest first: the whole backchaining from the goal (as `search`,
+        without a start, every margin), then the first motion's rule at the
+        loading pose (a part on the palm a tilt levels stays there) on each
+        set reached. What a failed search could reach."""
+        goal_m = self.mask(goal)
+        popped: list[int] = []
+        todo = [goal_m]
+        while todo:
+            node = todo.pop()
+            if any(node & ~q == 0 for q in popped):
+                continue
+            popped = [q for q in popped if q & ~node] + [node]
+            for key in self.by_dir:
+                todo.extend(pred for pred, _w in self.runs(node, key))
+        starts = set(popped)
+        for node in popped:
+            for key in self.by_dir:
+                stay = node & ~self.palm_mask[start_palm(key[0])]
+                starts.update(pred | stay for pred, _w in self.runs(node, key))
+        best = [m for m in starts if not any(m != q and m & ~q == 0 for q in starts)]
+        return sorted((self.unmask(q) for q in best), key=lambda s: (-len(s), sorted(s)))
+
     def _plan(self, back, start_m: int) -> list[Step]:
         """Steps in execution order from the back-pointer chain."""
         chain = []
