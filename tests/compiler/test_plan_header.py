@@ -38,7 +38,9 @@ def calibrated(tmp_path_factory):
 
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
-            assert main(["compile", str(HOUSE), "--goal", "a:left", "-o", str(plan), "--json", "-q"] + COARSE) == 0
+            # --uncertified: the header of a plan that was not certified (a certified one: test_certify.py)
+            assert main(["compile", str(HOUSE), "--goal", "a:left", "-o", str(plan), "--json", "-q",
+                         "--uncertified"] + COARSE) == 0
         out.write_text(buf.getvalue())
         info = json.loads(buf.getvalue())
         yield plan, tmp / "cache", info["calibration_file"]
