@@ -5,7 +5,8 @@ the tables of docs/results.md.
     .venv/bin/python tools/results.py [--models thesis,robust,calibrated]
         [--parts parts/house.json ...] [--trials 200] [--seed 1]
         [--mu 0.02..0.2] [--calib-error 5] [--sweep PART:EDGE:PALM]
-        [--sweep-trials 100] [--out out/results] [--reuse] [--doc docs/results.md --section NAME]
+        [--sweep-trials 100] [--engines native,box2d] [--out out/results] [--reuse]
+        [--doc docs/results.md --section NAME]
 
 For each part and model it compiles a homing plan (unknown start) for every
 goal the model reaches (`plancc compile --all-goals`; symmetric parts with
@@ -14,8 +15,12 @@ e in [0, 0.3] and +---calib-error deg servo error, and collects the success
 rate, its Wilson interval, the failure breakdown and, per plan, the step
 where trials first left the expected states (for calibrated plans: those of
 their own calibration table) with the transitions seen there. `--sweep
-house:a:left` also runs the calibration sweep (0-11 deg) of that plan. The
-JSON reports stay in --out; the tables are printed and, with --doc, replace
+house:a:left` also runs the calibration sweep (0-11 deg) of that plan.
+`--engines native,box2d` verifies every plan on each of these trial engines
+(`plancc verify --engine`, docs/simulation.md): the first gives the table's
+columns, each other one adds its success and Wilson interval; a plan file
+that is byte for byte one already verified (the symmetric parts' goals of
+one orbit) reuses that report. The JSON reports stay in --out; the tables are printed and, with --doc, replace
 the part of that file between `<!-- results:SECTION:begin -->` and
 `<!-- results:SECTION:end -->`.
 
@@ -63,8 +68,8 @@ def goals_of(part: str, model: str, extra: list[str], out: Path) -> tuple[list[s
 
 
 def verify(part: str, plan: Path, args, out: Path, sweep: bool = False,
-           calibration: str | None = None, plan_id: str | None = None) -> dict:
-    rep = out / (plan.stem + ("-sweep" if sweep else "") + ".json")
+           calibration: str | None = None, plan_id: str | None = None, engine: str | None = None) -> dict:
+    rep = out / (plan.stem + ("-sweep" if sweep else "") + (f"-{engine}" if engine else "") + ".json")
     if args.reuse and rep.exists():
         doc = json.loads(rep.read_text())
         if doc.get("plan_id") == plan_id:
@@ -78,6 +83,8 @@ def verify(part: str, plan: Path, args, out: Path, sweep: bool = False,
         cmd += ["--trials", str(args.trials), "--calib-error", str(args.calib_error)]
     if calibration:
         cmd += ["--calibration", calibration]
+    if engine:
+        cmd += ["--engine", engine]
     r = run(cmd)
     if r.returncode != 0:
         raise SystemExit(f"results: {' '.join(cmd)}: {r.stderr.strip()}")
@@ -124,17 +131,24 @@ def calibration_summary(path: str) -> dict:
     return sm
 
 
-def table(rows: list[dict]) -> list[str]:
-    out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failed trials first left the plan |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+def success(run_doc: dict) -> str:
+    lo, hi = run_doc["wilson95"]
+    return (f"{run_doc['success']}/{run_doc['trials']} ({pct(run_doc['success_rate'])}) | "
+            f"{pct(lo)}–{pct(hi)}")
+
+
+def table(rows: list[dict], others: list[str] = ()) -> list[str]:
+    """The plans' table; `others`: the engines whose success columns follow."""
+    extra = "".join(f" success, {e} | Wilson 95 %, {e} |" for e in others)
+    out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failed trials first left the plan |" + extra,
+           "|---|---|---|---|---|---|---|---|---|---|---|" + "---|---|" * len(others)]
     for r in rows:
         run_doc = r["verify"]["runs"][0]
         o = run_doc["outcomes"]
-        lo, hi = run_doc["wilson95"]
-        out.append(f"| {r['part']} | {r['model']} | {r['goal']} | {r['cycle']:.1f} | "
-                   f"{run_doc['success']}/{run_doc['trials']} ({pct(run_doc['success_rate'])}) | "
-                   f"{pct(lo)}–{pct(hi)} | {o['wrong_state']} | {o['fell_off']} | {o['jammed']} | "
-                   f"{o['moving']} | {first_failure(run_doc)} |")
+        out.append(f"| {r['part']} | {r['model']} | {r['goal']} | {r['cycle']:.1f} | {success(run_doc)} | "
+                   f"{o['wrong_state']} | {o['fell_off']} | {o['jammed']} | "
+                   f"{o['moving']} | {first_failure(run_doc)} |"
+                   + "".join(f" {success(r['also'][e]['runs'][0])} |" for e in others))
     return out
 
 
@@ -149,6 +163,9 @@ def main() -> int:
     ap.add_argument("--sweep-trials", type=int, default=100)
     ap.add_argument("--mu", default="0.02..0.2", help="friction range of the trials (default 0.02..0.2)")
     ap.add_argument("--calib-error", type=float, default=5.0, help="servo error bound of the trials (deg)")
+    ap.add_argument("--engines", default=None, metavar="E1,E2",
+                    help="verify every plan on each of these trial engines (plancc verify --engine); "
+                         "the first gives the table's columns, the others a success column each")
     ap.add_argument("--out", default=str(ROOT / "out/results"))
     ap.add_argument("--reuse", action="store_true",
                     help="print the tables from the reports an earlier run of the same command left in "
@@ -161,6 +178,15 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     rows, counts, sweeps, summaries = [], [], [], []
+    engines = args.engines.split(",") if args.engines else [None]
+    done: dict = {}      # (plan id, engine) -> report: a plan file verified once per engine
+
+    def verified(part, plan, info, engine):
+        key = (info["plan_id"], engine)
+        if key not in done:
+            done[key] = verify(part, plan, args, out, calibration=info.get("calibration_file"),
+                               plan_id=info["plan_id"], engine=engine)
+        return done[key]
     for part in args.parts:
         stem = Path(part).stem
         extra = ["--modulo-symmetry"] if symmetric(part) else []
@@ -181,15 +207,16 @@ def main() -> int:
                 cycle = info["cycle_time_s"]
                 print(f"[{time.time() - t0:6.0f} s] verify {stem} {model} {g} ({cycle:.0f} s cycle)", flush=True)
                 rows.append({"part": doc["part"], "model": model, "goal": g, "cycle": cycle,
-                             "verify": verify(part, plan, args, out, calibration=info.get("calibration_file"),
-                                              plan_id=info["plan_id"])})
+                             "verify": verified(part, plan, info, engines[0]),
+                             "also": {e: verified(part, plan, info, e) for e in engines[1:]}})
                 if f"{stem}:{g}" in args.sweep and model == args.models.split(",")[0]:
                     sweeps.append((doc["part"], model, g, verify(part, plan, args, out, sweep=True,
                                                                  calibration=info.get("calibration_file"),
-                                                                 plan_id=info["plan_id"])))
+                                                                 plan_id=info["plan_id"], engine=engines[0])))
     cmd = " ".join(["tools/results.py", "--models", args.models, "--trials", str(args.trials),
                     "--seed", str(args.seed), "--mu", args.mu, "--calib-error", f"{args.calib_error:g}"]
                    + [f"--sweep {s}" for s in args.sweep]
+                   + ([f"--engines {args.engines}"] if args.engines else [])
                    + (["--parts"] + [os.path.relpath(p, ROOT) for p in args.parts]
                       if len(args.parts) < len(glob.glob(str(ROOT / "parts/*.json"))) else []))
     meta_path = out / "meta.json"
@@ -228,8 +255,10 @@ def main() -> int:
                          f"{cs['simulations']} | {pct(cs['certain'] / pts)} | {pct(cs['uncertain'] / pts)} | "
                          f"{pct(cs['unusable'] / pts)} | {fails} |")
     lines += ["", f"Every plan, {args.trials} trials each, μ ∈ [{args.mu.replace('..', ', ')}], e ∈ [0, 0.3], "
-              f"±{args.calib_error:g}° per servo (uniform), random start state and position along the palm:", ""]
-    lines += table(rows)
+              f"±{args.calib_error:g}° per servo (uniform), random start state and position along the palm"
+              + (f"; the engine {engines[0]}, and the success on {', '.join(engines[1:])} (the same trials)"
+                 if args.engines else "") + ":", ""]
+    lines += table(rows, engines[1:])
     for name, model, g, doc in sweeps:
         lines += ["", f"Calibration sweep, {name} {model} plan to {g} "
                   f"({doc['runs'][0]['trials']} trials per row, each servo off by exactly ±m):", "",

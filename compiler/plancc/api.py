@@ -187,21 +187,27 @@ def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restit
     processes. `planner.calibration_file` names the cached table (None with
     use_cache=False). `engine`: the trial engine of the calibration,
     "native" or "pymunk" (plancc.sim.engine; None: the native one if built,
-    else pymunk); each has its own cache key."""
+    else pymunk); each has its own cache key. Any other engine ("box2d",
+    for plancc verify only) is an ArgumentError, whatever the model."""
     from plancc.planning.models import model_named
     from plancc.planning.planner import Planner
 
+    from plancc.sim.engine import CALIBRATION_ENGINES, calibration_engine
+
+    if engine is not None and engine not in CALIBRATION_ENGINES:
+        try:
+            calibration_engine(engine)
+        except ValueError as ex:
+            raise ArgumentError("plancc compile", f"--engine {engine}", str(ex)) from None
     e = restitution_of(part, restitution)
     opts = plan_options(model, modulo_symmetry=modulo_symmetry, settle=settle)
     if not model_named(opts.model).uses_calibration:
         return Planner(part.geometry, rig, mu_max, e, opts)
     from plancc.calibration.cache import cache_path, cached_table, engine_of
     from plancc.mechanics.transitions import rest_states
-    from plancc.sim.engine import engine_named
-
     unc = uncertainty if uncertainty is not None else make_uncertainty(mu_max)
     rests = rest_states(part.geometry)
-    simulate = engine_named(engine).simulate
+    simulate = calibration_engine(engine).simulate
     table, _ = cached_table(part.geometry, rig, rests, unc, jobs=jobs, progress=progress,
                             use_cache=use_cache, simulate=simulate, scheduler=scheduler)
     planner = Planner(part.geometry, rig, mu_max, e, opts, calibration=table)

@@ -258,7 +258,7 @@ def test_raw_batch_fields(house):
 
 def test_engine_switch():
     assert engine.engine_named("pymunk").simulate is simulate
-    assert engine.available_engines()[-1] == "pymunk"
+    assert "pymunk" in engine.available_engines()
     with pytest.raises(ValueError, match="unknown engine"):
         engine.engine_named("bullet")
     eng = engine.engine_named(None)
@@ -272,7 +272,7 @@ def test_without_the_extension_native_falls_back_to_pymunk_in_one_line(monkeypat
     monkeypatch.setattr(native, "_engine", None)
     monkeypatch.setattr(native, "MISSING", "ImportError: no module named plancc.sim._engine")
     monkeypatch.setattr(engine, "_warned", [])
-    assert engine.available_engines() == ("pymunk",)
+    assert engine.available_engines()[0] == "pymunk" and "native" not in engine.available_engines()
     eng = engine.engine_named("native")
     assert eng.name == "pymunk" and eng.simulate is simulate
     engine.engine_named(None)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark of the trial engines side by side (docs/performance.md, "Trial
-engines"): trials per second on one core, native (plancc.sim.native) and
-pymunk (plancc.sim.runner), in one run, rounds interleaved, best of
+engines"): trials per second on one core, native (plancc.sim.native),
+pymunk (plancc.sim.runner) and, when installed, Box2D
+(plancc.sim.box2d_engine), in one run, rounds interleaved, best of
 --repeat; with --compile also a cold calibrated compile of the house
 (`plancc compile parts/house.json --all-goals`, empty PLANCC_CACHE_DIR) with
 each engine.
@@ -33,7 +34,7 @@ from plancc.calibration.trials import SAMPLE_RATE_HZ, trial_physics, trial_plan
 from plancc.mechanics.transitions import rest_states
 from plancc.model.states import LEFT, State, tilt_direction_from
 from plancc.plan.trajectory import sample
-from plancc.sim import Physics, native, simulate, tilt_samples
+from plancc.sim import Physics, box2d_engine, native, simulate, tilt_samples
 
 ROOT = Path(__file__).resolve().parents[2]
 PHIS = (40, 60, 80, 100, 120)
@@ -63,7 +64,7 @@ def run(kind, geom, rig, batches):
             steps += sum(r["steps"] for r in res)
             sim_s += sum(r["t_end"] for r in res)
         else:
-            sim = native.simulate if kind == "native, one call per trial" else simulate
+            sim = {"native, one call per trial": native.simulate, "box2d": box2d_engine.simulate}.get(kind, simulate)
             for st, ph in trials:
                 try:
                     o = sim(geom, rig, samples, st, ph)
@@ -77,6 +78,7 @@ def run(kind, geom, rig, batches):
 
 def bench(geom, rig, repeat):
     kinds = ["pymunk", "native, one call per trial", "native, one batch per cell"]
+    kinds += ["box2d"] if box2d_engine.available() else []
     for name, batches in workloads(geom, rig).items():
         best = {}
         for _ in range(repeat):

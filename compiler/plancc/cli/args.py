@@ -82,9 +82,11 @@ def rate_type(text: str) -> float:
 
 
 def add_engine_option(p) -> None:
-    """--engine: which engine simulates the trials (docs/simulation.md, "The native trial engine")."""
+    """--engine: which engine simulates the trials (docs/simulation.md, "The native trial
+    engine", "The Box2D engine"); box2d is refused by the calibration (plancc.api.make_planner)."""
     from plancc.sim.engine import ENGINES
 
     p.add_argument("--engine", choices=ENGINES, default=None,
-                   help="the trial engine: 'native' (C++ over Chipmunk, the default when it is built) "
-                        "or 'pymunk' (the reference); without the native one, pymunk with a notice")
+                   help="the trial engine: 'native' (C++ over Chipmunk, the default when it is built), "
+                        "'pymunk' (the reference; without the native one, pymunk with a notice) "
+                        "or 'box2d' (an independent engine, plancc verify only)")

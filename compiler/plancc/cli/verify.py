@@ -25,11 +25,15 @@ MAX_CALIB_DEG = 45.0
 
 
 def load_backend(engine: str | None = None):
-    """The simulator: the trial engine `engine` ("native", "pymunk"; None:
-    the native one if built, plancc.sim.engine); the tests replace it with a fake."""
+    """The simulator: the trial engine `engine` ("native", "pymunk", "box2d";
+    None: the native one if built, plancc.sim.engine); the tests replace it
+    with a fake. An engine that cannot run here is an ArgumentError."""
     from plancc.sim.engine import engine_named
 
-    return engine_named(engine)
+    try:
+        return engine_named(engine)
+    except ValueError as ex:
+        raise ArgumentError("plancc verify", f"--engine {engine}", str(ex)) from None
 
 
 def load_gif_writer():
