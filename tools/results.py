@@ -19,8 +19,8 @@ house:a:left` also runs the calibration sweep (0-11 deg) of that plan.
 `--engines native,box2d` verifies every plan on each of these trial engines
 (`plancc verify --engine`, docs/simulation.md): the first gives the table's
 columns, each other one adds its success and Wilson interval; a plan file
-that is byte for byte one already verified (the symmetric parts' goals of
-one orbit) reuses that report. The JSON reports stay in --out; the tables are printed and, with --doc, replace
+that is byte for byte one already verified reuses that report. The JSON
+reports stay in --out; the tables are printed and, with --doc, replace
 the part of that file between `<!-- results:SECTION:begin -->` and
 `<!-- results:SECTION:end -->`.
 

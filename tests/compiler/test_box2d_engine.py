@@ -178,7 +178,10 @@ def test_same_inputs_give_the_same_outcome_and_trace(house):
 FULL = os.environ.get("PLANCC_BOX2D_AGREEMENT") == "full"
 OPENINGS_DEG = tuple(range(35, 166, 10)) if FULL else tuple(range(35, 166, 20))
 MU, E, CALIB_DEG, START_POS = (0.1, 0.2), (0.0, 0.3), 5.0, 0.125
-MIN_SAME = 0.85      # of all trials, the same outcome in both engines (measured: docs/simulation.md)
+# measured on the full set (2026-12-18, docs/simulation.md): 2 224 of 2 240 trials (99.3 %) end
+# alike, no (state, direction, opening) differs by more than 2 of its 16 trials
+MIN_SAME = 0.95      # of all trials: the same outcome in both engines
+TOLERANCE = 0.25     # per (state, direction, opening): the total-variation distance of the outcome shares
 
 
 def corners() -> list[Physics]:
@@ -212,9 +215,10 @@ def distance(pairs) -> float:
 def test_single_tilts_of_the_house_agree_with_pymunk_on_most_outcomes(house):
     """The native agreement test's set (every rest state, its tilt, openings
     35-165 deg; by default every other opening and 8 of its 16 corners):
-    the same outcome in at least MIN_SAME of the trials. Box2D is another
-    engine (other contact model, skin, solver), not another build: chaotic
-    trials and trials near a band's end differ more than between Chipmunks."""
+    the same outcome in at least MIN_SAME of the trials, and no cell's
+    outcome shares further apart than TOLERANCE. Box2D is another engine
+    (other contact model, skin, solver), not another build of one: chaotic
+    trials and trials near a band's end may end otherwise."""
     geom, rig = house
     tasks = [(s, p) for s in sorted(rest_states(geom)) for p in OPENINGS_DEG]
     cells = {}
@@ -237,6 +241,8 @@ def test_single_tilts_of_the_house_agree_with_pymunk_on_most_outcomes(house):
         Path(out + ".json").write_text(json.dumps(
             [[s.label(geom.edge_names), p, pairs] for (s, p), pairs in sorted(cells.items())]), encoding="utf-8")
     assert same / n >= MIN_SAME, summary
+    bad = {f"{s.label(geom.edge_names)} {p}": distance(v) for (s, p), v in cells.items() if distance(v) > TOLERANCE}
+    assert not bad, f"{summary}; cells apart: {bad}"
 
 
 # ---------------------------------------------------------------- bad input
