@@ -34,7 +34,7 @@ from plancc.sim.pool import TrialPool, default_jobs
 ROOT = Path(__file__).resolve().parents[2]
 PI = math.pi
 pytestmark = pytest.mark.skipif(not box2d_engine.available(),
-                                reason=f"Box2D not installed: {box2d_engine.MISSING}")
+                                reason=f"Box2D not installed: {box2d_engine.missing()}")
 
 
 @pytest.fixture(scope="module")
@@ -308,7 +308,7 @@ def test_the_switch_lists_box2d_and_the_calibration_refuses_it(monkeypatch):
     with pytest.raises(ValueError, match="calibration runs on native or pymunk"):
         engine.calibration_engine("box2d")
     monkeypatch.setattr(box2d_engine, "available", lambda: False)
-    monkeypatch.setattr(box2d_engine, "MISSING", "ImportError: No module named 'Box2D'")
+    monkeypatch.setattr(box2d_engine, "missing", lambda: "ImportError: No module named 'Box2D'")
     assert "box2d" not in engine.available_engines()
     with pytest.raises(ValueError) as ei:
         engine.engine_named("box2d")

@@ -42,13 +42,14 @@ POSITION_ITERATIONS = 10
 MAX_STEPS = 10**8
 NAME = "box2d"
 
-available = bw.available
-MISSING = bw.MISSING
+available = bw.available     # imports Box2D on the first call
+missing = bw.missing         # why it cannot be imported, or None
 
 
 def engine_id() -> str | None:
     """The engine and its build (Box2D's version), for reports."""
-    return None if bw.Box2D is None else f"box2d {bw.Box2D.__version__}"
+    B = bw.box2d()
+    return None if B is None else f"box2d {B.__version__}"
 
 
 def _bad(field: str, why: str):
@@ -218,4 +219,6 @@ def simulate(geom: PartGeometry, rig: Rig, samples, start: State, physics: Physi
     return Outcome(kind, state, t_end, trace)
 
 
-simulate.engine_id = engine_id()
+# what the calibration cache would key a table by (plancc.calibration.cache.engine_of), never
+# pymunk's key; but the calibration refuses this engine (plancc.sim.engine.calibration_engine)
+simulate.engine_id = "box2d"

@@ -37,29 +37,42 @@ from plancc.model.rig import Rig
 from plancc.model.states import LEFT, PALMS, RIGHT
 from plancc.sim.world import PALM_THICKNESS
 
-try:
-    import Box2D
-    MISSING = None
-except ImportError as exc:   # the PyPI package Box2D (pybox2d), in pyproject's dependencies
-    Box2D = None
-    MISSING = f"{type(exc).__name__}: {exc}"
-
 SIZE_M = 2.0          # the part's size S in Box2D's metres
 MASS = 1.0            # as in world.py: nothing depends on it
 
+_loaded: dict = {}    # "module": Box2D or None, "missing": why not (imported on first use)
+
+
+def box2d():
+    """The module Box2D (the PyPI package Box2D, pybox2d, in pyproject's
+    dependencies), imported on first use so that the other engines never
+    load it; None when it cannot be imported (missing() says why)."""
+    if "module" not in _loaded:
+        try:
+            import Box2D
+            _loaded.update(module=Box2D, missing=None)
+        except ImportError as exc:
+            _loaded.update(module=None, missing=f"{type(exc).__name__}: {exc}")
+    return _loaded["module"]
+
 
 def available() -> bool:
-    return Box2D is not None
+    return box2d() is not None
+
+
+def missing() -> str | None:
+    box2d()
+    return _loaded["missing"]
 
 
 def max_vertices() -> int:
     """Box2D's b2_maxPolygonVertices as built (8 in Box2D's own sources, 16 in the pybox2d wheel)."""
-    return int(Box2D.b2_maxPolygonVertices) if Box2D is not None else 8
+    return int(box2d().b2_maxPolygonVertices)
 
 
 def skin() -> float:
     """Box2D's polygon skin b2_polygonRadius (m)."""
-    return float(Box2D.b2_polygonRadius) if Box2D is not None else 0.01
+    return float(box2d().b2_polygonRadius)
 
 
 def scale_of(geom: PartGeometry) -> float:
@@ -153,7 +166,7 @@ def _palm(world, palm: str, rig: Rig, k: float, mu: float, e: float, r: float):
     t = k * PALM_THICKNESS * rig.palm_length
     y0, y1 = (-t, 0.0) if palm == RIGHT else (0.0, t)
     box = inset(np.array([(lo, y0), (hi, y0), (hi, y1), (lo, y1)]), r)
-    body.CreateFixture(shape=Box2D.b2PolygonShape(vertices=[tuple(map(float, v)) for v in box]),
+    body.CreateFixture(shape=box2d().b2PolygonShape(vertices=[tuple(map(float, v)) for v in box]),
                        friction=mu, restitution=e)
     return body
 
@@ -161,20 +174,21 @@ def _palm(world, palm: str, rig: Rig, k: float, mu: float, e: float, r: float):
 def build_world(geom: PartGeometry, rig: Rig, mu: float, restitution: float) -> Box2DWorld:
     """A fresh Box2D world with both palms (at angle 0, to be set) and the part
     (at the origin), at the scale scale_of(geom)."""
-    if Box2D is None:
-        raise RuntimeError(f"plancc: the Box2D engine needs the Python package Box2D ({MISSING})")
+    B = box2d()
+    if B is None:
+        raise RuntimeError(f"plancc: the Box2D engine needs the Python package Box2D ({missing()})")
     k = scale_of(geom)
     r = skin()
-    world = Box2D.b2World(gravity=(0.0, -k * float(rig.gravity)), doSleep=False)
+    world = B.b2World(gravity=(0.0, -k * float(rig.gravity)), doSleep=False)
     palms = {p: _palm(world, p, rig, k, mu, restitution, r) for p in PALMS}
     body = world.CreateDynamicBody(position=(0.0, 0.0), angle=0.0)
     body.userData = "part"
     body.sleepingAllowed = False
     core = inset(k * (geom.hull - geom.cg), r)
     for piece in fan(core, max_vertices()):
-        body.CreateFixture(shape=Box2D.b2PolygonShape(vertices=[tuple(map(float, v)) for v in piece]),
+        body.CreateFixture(shape=box2d().b2PolygonShape(vertices=[tuple(map(float, v)) for v in piece]),
                            density=1.0, friction=mu, restitution=restitution)
-    body.massData = Box2D.b2MassData(mass=MASS, center=(0.0, 0.0), I=MASS * (k * geom.rho) ** 2)
+    body.massData = B.b2MassData(mass=MASS, center=(0.0, 0.0), I=MASS * (k * geom.rho) ** 2)
     return Box2DWorld(world, body, palms, k, MASS * k * float(rig.gravity),
                       outward_normal_angles(geom.hull))
 

@@ -58,7 +58,7 @@ def fallback_message() -> str:
 
 
 def box2d_missing_message() -> str:
-    return (f"the box2d engine needs the Python package Box2D ({box2d_engine.MISSING}): "
+    return (f"the box2d engine needs the Python package Box2D ({box2d_engine.missing()}): "
             f"pip install Box2D==2.3.10 (tools/setup.sh installs it)")
 
 
