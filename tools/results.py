@@ -18,7 +18,8 @@ their own calibration table) with the transitions seen there. `--sweep
 house:a:left` also runs the calibration sweep (0-11 deg) of that plan.
 `--engines native,box2d` verifies every plan on each of these trial engines
 (`plancc verify --engine`, docs/simulation.md): the first gives the table's
-columns, each other one adds its success and Wilson interval; a plan file
+columns, each other one adds its success, Wilson interval and how many
+trials ended (and were observed after every step) as on the first; a plan file
 that is byte for byte one already verified reuses that report. The JSON
 reports stay in --out; the tables are printed and, with --doc, replace
 the part of that file between `<!-- results:SECTION:begin -->` and
@@ -137,18 +138,31 @@ def success(run_doc: dict) -> str:
             f"{pct(lo)}–{pct(hi)}")
 
 
+def same_trials(run_a: dict, run_b: dict) -> str:
+    """Of the trials two engines ran (the same parameters), how many ended
+    alike (outcome and state), and how many were also observed alike after
+    every step."""
+    pairs = list(zip(run_a["trial_list"], run_b["trial_list"]))
+    end = sum(a["outcome"] == b["outcome"] and a["state"] == b["state"] for a, b in pairs)
+    steps = sum(a["observed"] == b["observed"] for a, b in pairs)
+    return f"{end}/{len(pairs)} ({steps})"
+
+
 def table(rows: list[dict], others: list[str] = ()) -> list[str]:
-    """The plans' table; `others`: the engines whose success columns follow."""
-    extra = "".join(f" success, {e} | Wilson 95 %, {e} |" for e in others)
+    """The plans' table; `others`: the engines whose success columns follow,
+    with the trials that ended as on the first engine (and, in brackets,
+    were observed alike after every step)."""
+    extra = "".join(f" success, {e} | Wilson 95 %, {e} | same end, {e} (every step) |" for e in others)
     out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failed trials first left the plan |" + extra,
-           "|---|---|---|---|---|---|---|---|---|---|---|" + "---|---|" * len(others)]
+           "|---|---|---|---|---|---|---|---|---|---|---|" + "---|---|---|" * len(others)]
     for r in rows:
         run_doc = r["verify"]["runs"][0]
         o = run_doc["outcomes"]
         out.append(f"| {r['part']} | {r['model']} | {r['goal']} | {r['cycle']:.1f} | {success(run_doc)} | "
                    f"{o['wrong_state']} | {o['fell_off']} | {o['jammed']} | "
                    f"{o['moving']} | {first_failure(run_doc)} |"
-                   + "".join(f" {success(r['also'][e]['runs'][0])} |" for e in others))
+                   + "".join(f" {success(r['also'][e]['runs'][0])} | "
+                             f"{same_trials(run_doc, r['also'][e]['runs'][0])} |" for e in others))
     return out
 
 
