@@ -91,6 +91,11 @@ def test_a_dropped_part_comes_to_rest_in_the_v_in_both_engines(theta):
     if native.available():
         b = native.simulate(geom, rig, samples, Drop(0.5, theta, 0.5), ph)
         assert (b.kind, b.state) == (a.kind, a.state)
+    from plancc.sim.engine import available_engines, engine_named
+
+    if "box2d" in available_engines():
+        c = engine_named("box2d").simulate(geom, rig, samples, Drop(0.5, theta, 0.5), ph)
+        assert c.kind in ("rest", "jammed") and c.t_end < 2.0 + ph.settle_time
 
 
 @pytest.mark.skipif(not native.available(), reason="native engine not built")
