@@ -250,7 +250,11 @@ def run_compile(args) -> int:
         where = f" -> {args.output}" if args.output else " (not written: no -o)"
         print(f"{part.name}: {_summary_line(part, res).strip()}; {len(data)} bytes, "
               f"id 0x{plan_id(data):08X}{where}")
-        print(f"  {'certified' if cert is not None else 'not certified (--uncertified)' if args.uncertified else 'not certified'}"
-              + (f": {certificate_text(cert)}" if cert is not None else ""))
+        if cert is not None:
+            print(f"  certified: {certificate_text(cert)}")
+        elif args.uncertified:
+            print("  not certified (--uncertified)")
+        else:
+            print(f"  not certified: a plan of the {args.model} model is certified only with --certify")
     return 0
 
