@@ -556,15 +556,25 @@ static const char w_jog_modes[] FW_ROM = JOG_MODES(W_STR);
 static const char w_jog[] FW_ROM = JOG_WORDS(W_STR);
 typedef char jog_words_in_pairs[(J_phi == 0 && J_beta == 1 && J_left == 2 && J_right == 3) ? 1 : -1];
 
+/* What every command that moves the palms refuses first: an alarm
+ * (error 13), then a motion in progress (error 5). */
+static uint8_t refusal(const struct fw *fw)
+{
+    if (fw->alarm != A_NONE)
+        return E_ALARM;
+    if (exec_busy(&fw->ex))
+        return E_BUSY;
+    return E_OK;
+}
+
 static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
 {
+    uint8_t err;
     struct exec *ex = &fw->ex;
     uint8_t i = 1, rel, first, w;
     int32_t q[4], v;
-    if (fw->alarm != A_NONE)
-        return E_ALARM;
-    if (exec_busy(ex))
-        return E_BUSY;
+    if ((err = refusal(fw)) != E_OK)
+        return err;
     if (!ex->pose_known || exec_off(ex))
         return E_POSE_UNKNOWN;
     rel = lookup(tok[1], w_jog_modes);
@@ -603,6 +613,7 @@ static uint8_t cmd_jog(struct fw *fw, char **tok, uint8_t n)
  * other palm's pulse; a ramp at the jog speed, or with `force` at once. */
 static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
 {
+    uint8_t err;
     struct exec *ex = &fw->ex;
     uint8_t ch = channel_of(tok[1]);
     int32_t tenths, psi, other;
@@ -611,10 +622,8 @@ static uint8_t cmd_pulse(struct fw *fw, char **tok, uint8_t n)
     if ((n != 3u && (n != 4u || lookup(tok[3], FW_STR("force\0")) == NONE)) || ch == NONE ||
         !parse_num(tok[2], 1, INT32_C(5000), INT32_C(25000), &tenths))
         return E_BAD_ARGUMENT;
-    if (fw->alarm != A_NONE)
-        return E_ALARM;
-    if (exec_busy(ex))
-        return E_BUSY;
+    if ((err = refusal(fw)) != E_OK)
+        return err;
     if (exec_off(ex))
         return E_POSE_UNKNOWN; /* no pulses yet: `home` first */
     p = (uint16_t)((uint16_t)(tenths + 2) / 5u);
@@ -715,16 +724,15 @@ static FW_NOINLINE int32_t tilt2(const struct exec *ex, uint8_t ch)
  * beta - d/2), the right palm up by d (phi - d, beta + d/2). */
 static uint8_t cmd_slip(struct fw *fw, char **tok, uint8_t n)
 {
+    uint8_t err;
     struct exec *ex = &fw->ex;
     uint8_t ch = channel_of(tok[1]);
     int32_t omega = FW_SLIP_OMEGA, d, half;
     if ((n != 2u && n != 3u) || ch == NONE ||
         (n == 3u && !parse_num(tok[2], 3, 1, (int32_t)FW_SLIP_OMEGA_MAX, &omega)))
         return E_BAD_ARGUMENT;
-    if (fw->alarm != A_NONE)
-        return E_ALARM;
-    if (exec_busy(ex))
-        return E_BUSY;
+    if ((err = refusal(fw)) != E_OK)
+        return err;
     if (!ex->pose_known || exec_off(ex))
         return E_POSE_UNKNOWN;
     if (fw_abs32(tilt2(ex, ch)) > INT32_C(2) * FW_SLIP_LEVEL_TOL)
@@ -858,10 +866,8 @@ static uint8_t cmd_run(struct fw *fw, char **tok, uint8_t n)
     uint8_t err;
     if (n > 2u || (n == 2u && !parse_num(tok[1], 0, 0, INT32_C(65535), &count)))
         return E_BAD_ARGUMENT;
-    if (fw->alarm != A_NONE)
-        return E_ALARM;
-    if (exec_busy(&fw->ex))
-        return E_BUSY;
+    if ((err = refusal(fw)) != E_OK)
+        return err;
     if (!fw->ex.pose_known && !exec_off(&fw->ex))
         return E_POSE_UNKNOWN; /* from the outputs off it jumps to the loading pose (exec_run) */
     err = plan_fit(fw, &src);
@@ -882,12 +888,11 @@ void console_start(struct fw *fw)
 
 static uint8_t cmd_home(struct fw *fw, char **tok, uint8_t n)
 {
+    uint8_t err;
     (void)tok;
     (void)n;
-    if (fw->alarm != A_NONE)
-        return E_ALARM;
-    if (exec_busy(&fw->ex))
-        return E_BUSY;
+    if ((err = refusal(fw)) != E_OK)
+        return err;
     fw->con.act = FW_ACT_HOME; /* the home pose is fw.c's (the active plan) */
     return E_OK;
 }
