@@ -1,15 +1,18 @@
 """The upload protocol's bytes (docs/protocol.md): frames
 ``<len><seq><payload><crc16 hi><crc16 lo><0x7E>`` (len counts the whole
 frame, 5 ... 64; CRC-16/CCITT-FALSE over len, seq and payload), their
-decoder, the reply frames, the BEGIN and DATA payloads of a plan, and the
-firmware's error and alarm codes (firmware/errors.h)."""
+decoder, the reply frames, the BEGIN and DATA payloads of a plan, the
+firmware's error and alarm codes (firmware/errors.h), and picking one
+asynchronous console message ("[jog done]", ...) out of the lines read."""
 
 from __future__ import annotations
 
 import binascii
 import struct
+import time
 import zlib
 from dataclasses import dataclass
+from typing import Callable
 
 BAUD = 115200
 FRAME_SYNC = 0x7E
@@ -155,3 +158,24 @@ def begin_payload(plan: bytes) -> bytes:
 def data_payloads(plan: bytes):
     for off in range(0, len(plan), DATA_MAX):
         yield off, b"D" + struct.pack("<H", off) + plan[off:off + DATA_MAX]
+
+
+def take_message(messages: list, read_line: Callable, prefix: str, timeout: float,
+                 poll: float = 0.0) -> str | None:
+    """The next asynchronous line ("[...]") starting with `prefix`: one seen
+    on the way already (taken out of `messages`), else read with
+    `read_line(seconds)` for at most `timeout` s (each read at least `poll`
+    s), other asynchronous lines kept in `messages`; None when none came."""
+    for i, m in enumerate(messages):
+        if m.startswith(prefix):
+            return messages.pop(i)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = read_line(max(poll, deadline - time.monotonic()))
+        if line is None:
+            break
+        if line.startswith(prefix):
+            return line
+        if line.startswith("["):
+            messages.append(line)
+    return None

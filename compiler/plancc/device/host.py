@@ -137,19 +137,12 @@ class Console:
         raise AssertionError(f"no line starting {prefix!r} within {timeout} s; got {out}")
 
     def wait_message(self, prefix: str, timeout=60.0) -> str:
-        for i, m in enumerate(self.messages):
-            if m.startswith(prefix):
-                return self.messages.pop(i)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            r = self.read_line(max(0.01, deadline - time.monotonic()))
-            if r is None:
-                break
-            if r.startswith(prefix):
-                return r
-            if r.startswith("["):
-                self.messages.append(r)
-        raise AssertionError(f"no {prefix!r} within {timeout} s (seen {self.messages})")
+        from plancc.device.framing import take_message
+
+        r = take_message(self.messages, self.read_line, prefix, timeout, poll=0.01)
+        if r is None:
+            raise AssertionError(f"no {prefix!r} within {timeout} s (seen {self.messages})")
+        return r
 
     def sync(self):
         deadline = time.monotonic() + 8

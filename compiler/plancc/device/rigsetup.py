@@ -17,6 +17,7 @@ import re
 import time
 
 from plancc.device.flash import Device
+from plancc.device.framing import take_message
 from plancc.errors import DeviceError
 
 # The two reference angles of each servo (docs/console.md, "Calibrating"),
@@ -41,19 +42,10 @@ _STATUS_PALMS = re.compile(r"<(\w+)\|.*\|left:(-?[\d.?]+),[\d.]+\|right:(-?[\d.?
 def wait_message(dev: Device, prefix: str, timeout: float = MOVE_TIMEOUT_S) -> str:
     """The next asynchronous message starting with prefix (one already
     seen on the way first)."""
-    for i, m in enumerate(dev.messages):
-        if m.startswith(prefix):
-            return dev.messages.pop(i)
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        line = dev.read_line(max(0.0, deadline - time.monotonic()))
-        if line is None:
-            break
-        if line.startswith(prefix):
-            return line
-        if line.startswith("["):
-            dev.messages.append(line)
-    raise DeviceError(dev.port, f"no {prefix}...] from the device within {timeout:g} s")
+    line = take_message(dev.messages, dev.read_line, prefix, timeout)
+    if line is None:
+        raise DeviceError(dev.port, f"no {prefix}...] from the device within {timeout:g} s")
+    return line
 
 
 def move(dev: Device, line: str) -> None:

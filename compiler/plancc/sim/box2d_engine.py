@@ -30,7 +30,7 @@ from plancc.model.geometry import PartGeometry
 from plancc.model.rig import Rig
 from plancc.model.states import LEFT, PALMS, RIGHT, State
 from plancc.sim import box2d_world as bw
-from plancc.sim.classify import REST_HOLD, RestMeter, fell_off, rest_state
+from plancc.sim.classify import RestClock, RestMeter, closed_trace, fell_off, rest_state
 from plancc.sim.model import Drop, Outcome, Physics
 from plancc.sim.placement import drop_pose, start_pose
 from plancc.sim.runner import CHECK_EVERY, palm_schedule
@@ -154,7 +154,7 @@ def simulate(geom: PartGeometry, rig: Rig, samples, start: State | Drop, physics
     left.transform = (origin, float(psi[0, 0]))
     right.transform = (origin, float(psi[0, 1]))
     n_settle = int(math.ceil(float(physics.settle_time) / dt - 1e-9))
-    n_hold = int(math.ceil(REST_HOLD / dt - 1e-9))
+    clock = RestClock(dt)
     meter = RestMeter(geom, rig)
     t0 = float(times[0])
     rows = []
@@ -170,7 +170,6 @@ def simulate(geom: PartGeometry, rig: Rig, samples, start: State | Drop, physics
         rows.append(row(t0))
         next_rec += record_every
     kind, state = "moving", None
-    still_since = None
     step = world.Step
     vel_it, pos_it = int(physics.iterations), POSITION_ITERATIONS
     psi_list, w_list = psi.tolist(), w.tolist()
@@ -207,22 +206,12 @@ def simulate(geom: PartGeometry, rig: Rig, samples, start: State | Drop, physics
         if kk < n_traj:
             continue
         v = body.linearVelocity
-        if meter.still((v[0] * inv, v[1] * inv), body.angularVelocity):
-            if still_since is None:
-                still_since = kk
-            if kk - still_since >= n_hold:
-                s = rest_state(geom, rig, w2.normals, x, y, body.angle, psi_l, psi_r,
-                               w2.palm_loads(dt))
-                kind, state = ("rest", s) if s is not None else ("jammed", None)
-                break
-        else:
-            still_since = None
+        if clock.held(kk, meter.still((v[0] * inv, v[1] * inv), body.angularVelocity)):
+            s = rest_state(geom, rig, w2.normals, x, y, body.angle, psi_l, psi_r, w2.palm_loads(dt))
+            kind, state = ("rest", s) if s is not None else ("jammed", None)
+            break
     t_end = t0 + kk * dt
-    trace = None
-    if record:
-        if rows[-1][0] < t_end - 0.5 * dt:
-            rows.append(row(t_end))
-        trace = np.array(rows, dtype=float)
+    trace = closed_trace(rows, row, t_end, dt) if record else None
     return Outcome(kind, state, t_end, trace)
 
 

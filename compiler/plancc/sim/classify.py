@@ -72,6 +72,32 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+class RestClock:
+    """How long the part has been still, counted in steps of dt: `held(k,
+    still)` (at step k) is True once it has been still for REST_HOLD s
+    without a break. The trial loops of every engine end a trial with it."""
+
+    def __init__(self, dt: float):
+        self.n_hold = int(math.ceil(REST_HOLD / dt - 1e-9))
+        self.since: int | None = None
+
+    def held(self, k: int, still: bool) -> bool:
+        if not still:
+            self.since = None
+            return False
+        if self.since is None:
+            self.since = k
+        return k - self.since >= self.n_hold
+
+
+def closed_trace(rows: list, row, t_end: float, dt: float) -> np.ndarray:
+    """The trace rows of a trial, with a last one at t_end (`row(t_end)`)
+    unless the last recorded row is already there."""
+    if rows[-1][0] < t_end - 0.5 * dt:
+        rows.append(row(t_end))
+    return np.array(rows, dtype=float)
+
+
 class RestMeter:
     """Scales of the rest test for one part and rig."""
 

@@ -10,7 +10,7 @@ import numpy as np
 from plancc.model.geometry import PartGeometry
 from plancc.model.rig import Rig
 from plancc.model.states import LEFT, State
-from plancc.sim.classify import REST_HOLD, RestMeter, fell_off, rest_state
+from plancc.sim.classify import RestClock, RestMeter, closed_trace, fell_off, rest_state
 from plancc.sim.model import Drop, Outcome, Physics
 from plancc.sim.placement import drop_pose, start_pose
 from plancc.sim.world import build_world
@@ -70,7 +70,7 @@ def simulate(geom: PartGeometry, rig: Rig, samples: np.ndarray, start: State | D
     world.set_palms(psi[0, 0], psi[0, 1])
     space.reindex_shapes_for_body(body)
     n_settle = int(math.ceil(float(physics.settle_time) / dt - 1e-9))
-    n_hold = int(math.ceil(REST_HOLD / dt - 1e-9))
+    clock = RestClock(dt)
     meter = RestMeter(geom, rig)
     t0 = float(times[0])
     rows = []
@@ -85,7 +85,6 @@ def simulate(geom: PartGeometry, rig: Rig, samples: np.ndarray, start: State | D
         rows.append(row(t0))
         next_rec += record_every
     kind, state = "moving", None
-    still_since = None
     step_fn = space.step
     left, right = world.palms["left"], world.palms["right"]
     k = 0
@@ -114,20 +113,11 @@ def simulate(geom: PartGeometry, rig: Rig, samples: np.ndarray, start: State | D
             break
         if k < n_traj:
             continue
-        if meter.still(body.velocity, body.angular_velocity):
-            if still_since is None:
-                still_since = k
-            if k - still_since >= n_hold:
-                s = rest_state(geom, rig, world.normals, p.x, p.y, body.angle, psi_l, psi_r,
-                               world.palm_loads(dt))
-                kind, state = ("rest", s) if s is not None else ("jammed", None)
-                break
-        else:
-            still_since = None
+        if clock.held(k, meter.still(body.velocity, body.angular_velocity)):
+            s = rest_state(geom, rig, world.normals, p.x, p.y, body.angle, psi_l, psi_r,
+                           world.palm_loads(dt))
+            kind, state = ("rest", s) if s is not None else ("jammed", None)
+            break
     t_end = t0 + k * dt
-    trace = None
-    if record:
-        if rows[-1][0] < t_end - 0.5 * dt:
-            rows.append(row(t_end))
-        trace = np.array(rows, dtype=float)
+    trace = closed_trace(rows, row, t_end, dt) if record else None
     return Outcome(kind, state, t_end, trace)
