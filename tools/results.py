@@ -6,7 +6,7 @@ the tables of docs/results.md.
         [--parts parts/house.json ...] [--trials 200] [--seed 1]
         [--mu 0.02..0.2] [--calib-error 5] [--sweep PART:EDGE:PALM]
         [--sweep-trials 100] [--engines native,box2d] [--out out/results] [--reuse]
-        [--doc docs/results.md --section NAME]
+        [--rig RIG.json] [--certify] [--doc docs/results.md --section NAME]
 
 For each part and model it compiles a homing plan (unknown start) for every
 goal the model reaches (`plancc compile --all-goals`; symmetric parts with
@@ -24,6 +24,14 @@ that is byte for byte one already verified reuses that report. The JSON
 reports stay in --out; the tables are printed and, with --doc, replace
 the part of that file between `<!-- results:SECTION:begin -->` and
 `<!-- results:SECTION:end -->`.
+
+`--rig` plans and verifies on that rig (default: the thesis rig).
+`--certify` compiles each calibrated plan certified (`plancc compile`
+without `--uncertified`, docs/planning.md "Certification"): the table gains
+the certificate's column (successes of trials, the Wilson 95 % lower bound),
+and a goal whose plan is not certified is listed as such, not verified;
+the compile time of each plan (certification included; cold when nothing
+was cached) is its own column.
 
 The verify seed (default 1) differs from the calibration seed (0), so the
 calibrated plans are measured on trials their calibration never saw.
@@ -61,7 +69,7 @@ def symmetric(part: str) -> bool:
 
 def goals_of(part: str, model: str, extra: list[str], out: Path) -> tuple[list[str], dict]:
     rep = out / f"{Path(part).stem}-{model}-goals.json"
-    r = run(plancc() + ["compile", part, "--model", model, "--all-goals", "--report", str(rep)] + extra)
+    r = run(plancc() + ["compile", part, "--model", model, "--all-goals", "--report", str(rep), "--quiet"] + extra)
     if r.returncode != 0:
         raise SystemExit(f"results: plancc compile --all-goals {part} --model {model}: {r.stderr.strip()}")
     doc = json.loads(rep.read_text())
@@ -77,7 +85,7 @@ def verify(part: str, plan: Path, args, out: Path, sweep: bool = False,
             return doc
         raise SystemExit(f"results: --reuse: {rep} is of plan {doc.get('plan_id')}, not {plan_id}")
     cmd = plancc() + ["verify", part, str(plan), "--json", "--quiet", "-o", str(rep),
-                      "--seed", str(args.seed), "--mu", args.mu]
+                      "--seed", str(args.seed), "--mu", args.mu] + (["--rig", args.rig] if args.rig else [])
     if sweep:
         cmd += ["--trials", str(args.sweep_trials), "--calib-sweep"]
     else:
@@ -148,17 +156,31 @@ def same_trials(run_a: dict, run_b: dict) -> str:
     return f"{end}/{len(pairs)} ({steps})"
 
 
-def table(rows: list[dict], others: list[str] = ()) -> list[str]:
+def certificate_cell(c: dict | None) -> str:
+    """'k/n, ≥ lo' of a certificate (compile --json), '—' for none."""
+    if c is None:
+        return "—"
+    return f"{c['successes']}/{c['trials']}, ≥ {pct(c['lower'])}"
+
+
+def table(rows: list[dict], others: list[str] = (), certified: bool = False) -> list[str]:
     """The plans' table; `others`: the engines whose success columns follow,
     with the trials that ended as on the first engine (and, in brackets,
-    were observed alike after every step)."""
+    were observed alike after every step); `certified`: the certificate's
+    and the compile time's columns (a plan not certified has only those)."""
     extra = "".join(f" success, {e} | Wilson 95 %, {e} | same end, {e} (every step) |" for e in others)
-    out = ["| part | model | goal | cycle (s) | success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failed trials first left the plan |" + extra,
-           "|---|---|---|---|---|---|---|---|---|---|---|" + "---|---|---|" * len(others)]
+    cert_head, cert_rule = (" certificate | compile (s) |", "---|---|") if certified else ("", "")
+    out = ["| part | model | goal | cycle (s) |" + cert_head + " success | Wilson 95 % | wrong state | fell off | jammed | moving | where most failed trials first left the plan |" + extra,
+           "|---|---|---|---|" + cert_rule + "---|---|---|---|---|---|---|" + "---|---|---|" * len(others)]
     for r in rows:
+        cert = (f" {certificate_cell(r.get('certificate'))} | {r['compile_s']:.0f} |" if certified else "")
+        if r.get("verify") is None:   # not certified: not written, not verified
+            out.append(f"| {r['part']} | {r['model']} | {r['goal']} | — |{cert} not certified: "
+                       f"{r['why']} |" + " |" * (6 + 3 * len(others)))
+            continue
         run_doc = r["verify"]["runs"][0]
         o = run_doc["outcomes"]
-        out.append(f"| {r['part']} | {r['model']} | {r['goal']} | {r['cycle']:.1f} | {success(run_doc)} | "
+        out.append(f"| {r['part']} | {r['model']} | {r['goal']} | {r['cycle']:.1f} |{cert} {success(run_doc)} | "
                    f"{o['wrong_state']} | {o['fell_off']} | {o['jammed']} | "
                    f"{o['moving']} | {first_failure(run_doc)} |"
                    + "".join(f" {success(r['also'][e]['runs'][0])} | "
@@ -180,6 +202,9 @@ def main() -> int:
     ap.add_argument("--engines", default=None, metavar="E1,E2",
                     help="verify every plan on each of these trial engines (plancc verify --engine); "
                          "the first gives the table's columns, the others a success column each")
+    ap.add_argument("--rig", default=None, metavar="RIG.json", help="the rig (default: the thesis rig)")
+    ap.add_argument("--certify", action="store_true",
+                    help="compile the calibrated plans certified, with the certificate and compile time columns")
     ap.add_argument("--out", default=str(ROOT / "out/results"))
     ap.add_argument("--reuse", action="store_true",
                     help="print the tables from the reports an earlier run of the same command left in "
@@ -203,26 +228,37 @@ def main() -> int:
         return done[key]
     for part in args.parts:
         stem = Path(part).stem
-        extra = ["--modulo-symmetry"] if symmetric(part) else []
+        sym = symmetric(part)
+        extra = (["--modulo-symmetry"] if sym else []) + (["--rig", args.rig] if args.rig else [])
         for model in args.models.split(","):
             goals, doc = goals_of(part, model, extra, out)
-            counts.append((doc["part"], model, doc["reachable"], doc["total"], bool(extra)))
+            counts.append((doc["part"], model, doc["reachable"], doc["total"], sym))
             if model == "calibrated":
                 _, tdoc = goals_of(part, "thesis", extra, out)
                 cal_file = next((g["calibration_file"] for g in doc["goals"] if g.get("calibration_file")), None)
-                summaries.append((doc["part"], doc["reachable"], tdoc["reachable"], doc["total"], bool(extra),
+                summaries.append((doc["part"], doc["reachable"], tdoc["reachable"], doc["total"], sym,
                                   calibration_summary(cal_file) if cal_file else None))
             for g in goals:
                 plan = out / f"{stem}-{model}-{g.replace(':', '-')}.bin"
-                # verified below with its own trials; certification is not this table's
+                # verified below with its own trials; certified first with --certify (calibrated plans)
+                certify = args.certify and model == "calibrated"
+                t_compile = time.time()
                 r = run(plancc() + ["compile", part, "--model", model, "--goal", g, "-o", str(plan), "--json",
-                                    "--uncertified"] + extra)
+                                    "--quiet"] + ([] if certify else ["--uncertified"]) + extra)
+                t_compile = time.time() - t_compile
+                if certify and r.returncode == 3:
+                    why = r.stderr.strip().splitlines()[-1].split(" is not certified: ", 1)[-1].split(" (mu ")[0]
+                    print(f"[{time.time() - t0:6.0f} s] {stem} {model} {g}: not certified ({why})", flush=True)
+                    rows.append({"part": doc["part"], "model": model, "goal": g, "verify": None, "why": why,
+                                 "certificate": None, "compile_s": t_compile})
+                    continue
                 if r.returncode != 0:
                     raise SystemExit(f"results: compile {part} {g}: {r.stderr.strip()}")
                 info = json.loads(r.stdout)
                 cycle = info["cycle_time_s"]
                 print(f"[{time.time() - t0:6.0f} s] verify {stem} {model} {g} ({cycle:.0f} s cycle)", flush=True)
                 rows.append({"part": doc["part"], "model": model, "goal": g, "cycle": cycle,
+                             "certificate": info.get("certificate"), "compile_s": t_compile,
                              "verify": verified(part, plan, info, engines[0]),
                              "also": {e: verified(part, plan, info, e) for e in engines[1:]}})
                 if f"{stem}:{g}" in args.sweep and model == args.models.split(",")[0]:
@@ -233,6 +269,8 @@ def main() -> int:
                     "--seed", str(args.seed), "--mu", args.mu, "--calib-error", f"{args.calib_error:g}"]
                    + [f"--sweep {s}" for s in args.sweep]
                    + ([f"--engines {args.engines}"] if args.engines else [])
+                   + ([f"--rig {os.path.relpath(args.rig, ROOT)}"] if args.rig else [])
+                   + (["--certify"] if args.certify else [])
                    + (["--parts"] + [os.path.relpath(p, ROOT) for p in args.parts]
                       if len(args.parts) < len(glob.glob(str(ROOT / "parts/*.json"))) else []))
     meta_path = out / "meta.json"
@@ -274,7 +312,13 @@ def main() -> int:
               f"±{args.calib_error:g}° per servo (uniform), random start state and position along the palm"
               + (f"; the engine {engines[0]}, and the success on {', '.join(engines[1:])} (the same trials)"
                  if args.engines else "") + ":", ""]
-    lines += table(rows, engines[1:])
+    lines += table(rows, engines[1:], args.certify)
+    cycles = sorted(r["cycle"] for r in rows if r.get("verify") is not None and r["model"] == "calibrated")
+    if args.certify and cycles:
+        import statistics
+        lines += ["", f"Calibrated plans certified: {len(cycles)} of "
+                  f"{sum(r['model'] == 'calibrated' for r in rows)} candidates; their cycle: median "
+                  f"{statistics.median(cycles):.1f} s, {cycles[0]:.1f}–{cycles[-1]:.1f} s."]
     for name, model, g, doc in sweeps:
         lines += ["", f"Calibration sweep, {name} {model} plan to {g} "
                   f"({doc['runs'][0]['trials']} trials per row, each servo off by exactly ±m):", "",

@@ -16,6 +16,8 @@ from dataclasses import replace
 
 import sys
 
+from plancc.calibration.speeds import (DEFAULT_CALIB_ACCEL, DEFAULT_CALIB_DWELL,  # noqa: F401 (the API)
+                                       DEFAULT_CALIB_SPEED, calibration_speeds, time_scale)
 from plancc.errors import ArgumentError, PartError, PlanError, UnreachableGoal
 
 DEFAULT_MU_MAX = 0.2         # the thesis' air table (§5.2.1)
@@ -142,14 +144,24 @@ def default_mu_floor(calib_error_deg: float, mu_max: float) -> float:
 def make_uncertainty(mu_max: float, *, mu_range=None, restitution_range=(0.0, 0.3),
                      calib_error_deg: float = 5.0, trials: int | None = None,
                      fine_deg: float | None = None, coarse_deg: float | None = None,
-                     slow_omega: float = 0.0, seed: int = 0):
+                     slow_omega: float = 0.0, seed: int = 0, omega: float | None = None,
+                     accel: float | None = None, squeeze_omega: float = 0.0, dwell: float | None = None):
     """The calibration's Uncertainty (docs/calibration.md); None options keep
-    the defaults. ArgumentError when it cannot be used."""
+    the defaults of plancc.calibration.uncertainty.Uncertainty (`omega` and
+    `accel`: the calibration's palm speed and acceleration, which the plan
+    then uses; calibration_speeds gives the product's defaults for a rig).
+    ArgumentError when it cannot be used."""
     from plancc.calibration.uncertainty import Uncertainty
 
     u = Uncertainty(mu=mu_range or (default_mu_floor(calib_error_deg, mu_max), mu_max),
                     restitution=restitution_range, calib_error_deg=calib_error_deg,
-                    seed=seed, slow_omega=slow_omega)
+                    seed=seed, slow_omega=slow_omega, squeeze_omega=squeeze_omega)
+    if omega is not None:
+        u = replace(u, omega=omega)
+    if accel is not None:
+        u = replace(u, accel=accel)
+    if dwell is not None:
+        u = replace(u, dwell=dwell)
     if trials is not None:
         u = replace(u, trials=trials)
     if fine_deg is not None:
@@ -175,14 +187,17 @@ def restitution_of(part, restitution: float | None = None) -> float:
     return e
 
 
-def plan_options(model: str = DEFAULT_MODEL, *, modulo_symmetry: bool = False, settle: float | None = None):
+def plan_options(model: str = DEFAULT_MODEL, *, modulo_symmetry: bool = False, settle: float | None = None,
+                 rig=None):
     """The PlanOptions of a model: the thesis' own for "thesis"; the settle
-    at the loading pose defaults to DEFAULT_SETTLE with the calibrated model."""
+    at the loading pose defaults to DEFAULT_SETTLE with the calibrated model
+    (scaled to `rig` by time_scale: the dropped part slides down faster)."""
     from plancc.planning.planner import PlanOptions
 
     opts = PlanOptions.thesis() if model == "thesis" else PlanOptions(model=model)
     if settle is None:
-        settle = DEFAULT_SETTLE if opts.model == "calibrated" else 0.0
+        k = time_scale(rig) if rig is not None else 1.0
+        settle = round(DEFAULT_SETTLE * k, 3) if opts.model == "calibrated" else 0.0
     return replace(opts, modulo_symmetry=modulo_symmetry, settle=settle)
 
 
@@ -213,12 +228,12 @@ def make_planner(part, rig, mu_max: float, model: str = DEFAULT_MODEL, *, restit
         except ValueError as ex:
             raise ArgumentError("plancc compile", f"--engine {engine}", str(ex)) from None
     e = restitution_of(part, restitution)
-    opts = plan_options(model, modulo_symmetry=modulo_symmetry, settle=settle)
+    opts = plan_options(model, modulo_symmetry=modulo_symmetry, settle=settle, rig=rig)
     if not model_named(opts.model).uses_calibration:
         return Planner(part.geometry, rig, mu_max, e, opts)
     from plancc.calibration.cache import cache_path, cached_table, engine_of
     from plancc.mechanics.transitions import rest_states
-    unc = uncertainty if uncertainty is not None else make_uncertainty(mu_max)
+    unc = uncertainty if uncertainty is not None else make_uncertainty(mu_max, **calibration_speeds(rig))
     rests = rest_states(part.geometry)
     simulate = calibration_engine(engine).simulate
     table, _ = cached_table(part.geometry, rig, rests, unc, jobs=jobs, progress=progress,

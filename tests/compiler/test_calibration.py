@@ -596,3 +596,30 @@ def test_the_slower_speed_reuses_the_cached_first_pass(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="other inputs"):
         build_table(HOUSE.geometry, RIG, REST, replace(unc, slow_omega=0.2, seed=4),
                         simulate=speed_simulate, jobs=1, base=fresh)
+
+
+def test_a_calibrated_plan_moves_as_its_trials():
+    """The plan's acceleration, squeeze speed and dwells are its
+    calibration's (trial_plan), on a rig faster than the calibration: the
+    tilts at the calibration speed at most, the squeezes and releases at the
+    squeeze speed, not at the rig's top speed."""
+    from dataclasses import replace
+
+    geom = HOUSE.geometry
+    rig = replace(RIG, omega_max=3.0)
+    unc = small_unc(omega=1.2, accel=6.0, squeeze_omega=0.7, dwell=0.2)
+    fast = trial_plan(math.radians(90.0), State(0, LEFT), unc, rig)
+    assert [(st.kind[:4], st.omega) for st in fast.steps] == [("SQUE", 0.7), ("TILT", 1.2), ("SQUE", 0.7)]
+    assert [st.dwell for st in fast.steps] == [0.1, 0.2, 0.2] and fast.accel == 6.0
+    p0 = Planner(geom, rig, 0.2, 0.1, PlanOptions(model="robust"))
+    table = build_table(geom, rig, p0.rests, unc, simulate=geometric_simulate, jobs=1)
+    p = Planner(geom, rig, 0.2, 0.1, PlanOptions(model="calibrated"), calibration=table)
+    plans = [r.plan for r in (p.plan(g) for g in p.rests) if r.reachable]
+    assert plans
+    for plan in plans:
+        assert plan.accel == 6.0
+        for st in plan.steps:
+            if st.kind.startswith("SQUEEZE"):
+                assert st.omega == 0.7 and st.dwell in (0.1, 0.2)
+            elif st.kind.startswith("TILT"):
+                assert st.omega <= 1.2 + 1e-12 and st.dwell == 0.2

@@ -324,6 +324,7 @@ def test_compile_all_goals_lists_candidates_unless_asked_to_certify(capsys, comp
 
 def test_compile_takes_the_uncertainty_from_the_measured_rig(tmp_path):
     from plancc.cli.compile import uncertainty_of
+    from plancc.model.rig import THESIS_RIG
     from plancc.cli.main import _build_parser as build_parser
 
     rig = tmp_path / "rig.json"
@@ -331,13 +332,47 @@ def test_compile_takes_the_uncertainty_from_the_measured_rig(tmp_path):
                                "calib_error_deg": 3.0}))
     parser = build_parser()
     args = parser.parse_args(["compile", str(ROOT / "parts/house.json"), "--rig", str(rig)])
-    u = uncertainty_of(args, 0.2)
+    u = uncertainty_of(args, 0.2, THESIS_RIG)
     assert (u.mu, u.restitution, u.calib_error_deg) == ((0.12, 0.18), (0.05, 0.25), 3.0)
     # options still win
     args = parser.parse_args(["compile", str(ROOT / "parts/house.json"), "--rig", str(rig),
                               "--mu-range", "0.1..0.2", "--calib-error", "5"])
-    u = uncertainty_of(args, 0.2)
+    u = uncertainty_of(args, 0.2, THESIS_RIG)
     assert (u.mu, u.restitution, u.calib_error_deg) == ((0.1, 0.2), (0.05, 0.25), 5.0)
     # no rig file: the defaults
-    u = uncertainty_of(parser.parse_args(["compile", str(ROOT / "parts/house.json")]), 0.2)
+    u = uncertainty_of(parser.parse_args(["compile", str(ROOT / "parts/house.json")]), 0.2, THESIS_RIG)
     assert (u.mu, u.restitution, u.calib_error_deg) == ((0.1, 0.2), (0.0, 0.3), 5.0)
+
+
+def test_calibration_speeds_follow_the_rig():
+    """The calibration's speeds: the thesis rig's defaults, scaled to the rig
+    by dynamic similarity and capped at its top speed; a given speed above
+    the rig's refused."""
+    from dataclasses import replace
+
+    from plancc import api
+    from plancc.cli.compile import uncertainty_of
+    from plancc.cli.main import _build_parser as build_parser
+    from plancc.errors import ArgumentError
+    from plancc.model.rig import THESIS_RIG
+
+    house = str(ROOT / "parts/house.json")
+    parser = build_parser()
+    # the thesis rig: the old defaults, so its cached tables keep their keys
+    u = uncertainty_of(parser.parse_args(["compile", house]), 0.2, THESIS_RIG)
+    assert (u.omega, u.accel, u.dwell, u.slow_omega, u.squeeze_omega) == (0.5, 1.0, 0.5, 0.0, 0.0)
+    assert api.time_scale(THESIS_RIG.in_units("mm")) == 1.0
+    # a vertical rig (g ten times the air table's): sqrt(10) faster, ten times the acceleration
+    vertical = replace(THESIS_RIG, gravity=980.0, omega_max=3.0)
+    assert api.time_scale(vertical) == pytest.approx(10 ** -0.5)
+    u = uncertainty_of(parser.parse_args(["compile", house]), 0.2, vertical)
+    assert (u.omega, u.accel, u.dwell) == (1.581, 10.0, 0.158)
+    assert api.plan_options("calibrated", rig=vertical).settle == 0.632
+    # ... capped at the rig's top speed
+    u = uncertainty_of(parser.parse_args(["compile", house]), 0.2, replace(vertical, omega_max=1.0))
+    assert u.omega == 1.0
+    u = uncertainty_of(parser.parse_args(["compile", house, "--calib-speed", "2", "--calib-slow", "0.5",
+                                          "--calib-accel", "8", "--calib-squeeze", "1"]), 0.2, vertical)
+    assert (u.omega, u.slow_omega, u.accel, u.squeeze_omega, u.squeeze_speed) == (2.0, 0.5, 8.0, 1.0, 1.0)
+    with pytest.raises(ArgumentError, match="omega_max_rad_s 0.5"):
+        uncertainty_of(parser.parse_args(["compile", house, "--calib-speed", "2"]), 0.2, THESIS_RIG)

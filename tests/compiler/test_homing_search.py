@@ -132,11 +132,12 @@ def test_search_is_the_most_robust_then_shortest(inst):
 NARROW = (8.0, 16.0)
 
 
-def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
+def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float, cost=None):
     """The calibrated model's second pass by brute force: Dijkstra over the
     sets themselves (no subset pruning) on the label (windows under
-    m_star + 0.25, under each of NARROW above that, motions, slower ones), only windows of
-    at least m_star. Returns the best label or None."""
+    m_star + 0.25, under each of NARROW above that, motions (with `cost`: their
+    summed cost), slower ones), only windows of at least m_star. Returns the
+    best label or None."""
     import heapq
 
     bins = [m_star + 0.25] + [t for t in NARROW if t > m_star + 0.25]
@@ -155,7 +156,7 @@ def oracle_narrow(search: SetSearch, start_m: int, goal_m: int, m_star: float):
                 if w.margin_deg < m_star - 1e-9:
                     continue
                 k = (tuple(n + (w.margin_deg < t) for n, t in zip(label, bins))
-                     + (label[-2] + 1, label[-1] + (w.omega is not None)))
+                     + (label[-2] + (1 if cost is None else cost(w)), label[-1] + (w.omega is not None)))
                 if completes(search, start_m, node, pred, d):
                     heapq.heappush(heap, (k, -1))
                 heapq.heappush(heap, (k, pred))
@@ -217,3 +218,32 @@ def test_a_plan_too_long_for_the_file_falls_back_to_the_shortest(inst, slack):
         assert_replays(got, start, goal)
     # a limit under the shortest plan still gives the shortest (the caller rejects it)
     assert len(search.search(start, goal, max_motions=shortest - 1)) == shortest
+
+
+def window_cost(w) -> float:
+    """A cost like the calibrated model's (plancc.planning.models, window_cost):
+    a fixed part, the tilt's travel, and more for the slower speed."""
+    return 1.0 + (math.pi - w.phi) * (4.0 if w.omega is not None else 1.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(instances())
+def test_with_a_cost_the_search_has_the_smallest_estimated_cycle(inst):
+    """With a window cost (the calibrated model's estimated time), among the
+    plans with the fewest narrow windows the search returns one of the
+    smallest summed cost, not of the fewest motions: the oracle's label."""
+    states, motions, goal = inst
+    search = SetSearch(states, motions, middle_opening, math.radians(10), NARROW, window_cost)
+    plain = SetSearch(states, motions, middle_opening, math.radians(10))
+    start = frozenset(states)
+    base, steps = plain.search(start, goal), search.search(start, goal)
+    assert (base is None) == (steps is None)
+    if not steps:
+        return
+    m_star = min(min(s.window.margin_deg for s in base), max(NARROW))
+    bins = [m_star + 0.25] + [t for t in NARROW if t > m_star + 0.25]
+    want = oracle_narrow(search, search.mask(start), search.mask(goal), m_star, window_cost)
+    got = tuple(sum(s.window.margin_deg < t for s in steps) for t in bins)
+    assert got == want[:len(bins)]
+    assert abs(sum(window_cost(s.window) for s in steps) - want[len(bins)]) < 1e-9
+    assert_replays(steps, start, goal)

@@ -7,7 +7,9 @@ pymunk (plancc.sim.runner) and, when installed, Box2D
 --all-goals --engine E`) of each of --parts (default the house) with each of
 --engines: cold (an empty PLANCC_CACHE_DIR; wall time and the CPU time of
 plancc and its workers) and then warm (the same command again, with the
-table the cold one cached).
+table the cold one cached); `--goal` compiles that goal instead, certified
+(the default of `plancc compile`), so cold includes the certification and
+warm reuses the cached certificate.
 
 Trials: those of tools/bench/sim_bench.py (the house from each of its 5
 edges on the left palm, clockwise tilts at 40, 60, 80, 100, 120 degrees,
@@ -18,7 +20,8 @@ states at 90 degrees. Times are CPU time of this process (the machine is
 shared; wall time is printed beside it).
 
     .venv/bin/python tools/bench/engine_bench.py [--repeat 3] [--no-trials]
-        [--compile [--parts PART.json ...] [--engines native,pymunk]]
+        [--compile [--parts PART.json ...] [--engines native,pymunk]
+         [--goal EDGE:PALM] [--rig RIG.json]]
 """
 
 from __future__ import annotations
@@ -114,13 +117,17 @@ def timed(argv, env) -> tuple[float, float, str]:
     return wall, cpu, p.stdout.splitlines()[0]
 
 
-def compile_times(part: Path, engine: str) -> tuple[float, float, float, str]:
+def compile_times(part: Path, engine: str, goal: str | None = None,
+                  rig: Path | None = None) -> tuple[float, float, float, str]:
     """(cold wall, cold CPU, warm wall, result) of `plancc compile PART
-    --all-goals --engine E`: cold with an empty PLANCC_CACHE_DIR, warm again
-    with the table it left there."""
+    --all-goals --engine E` (with `goal`: `--goal GOAL -o plan.bin`, the
+    plan certified): cold with an empty PLANCC_CACHE_DIR, warm again with
+    the table (and certificate) it left there."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, PLANCC_CACHE_DIR=cache)
-        argv = [sys.executable, "-m", "plancc", "compile", str(part), "--all-goals", "--engine", engine]
+        which = ["--goal", goal, "-o", os.path.join(cache, "plan.bin")] if goal else ["--all-goals"]
+        argv = ([sys.executable, "-m", "plancc", "compile", str(part)] + which + ["--engine", engine]
+                + (["--rig", str(rig)] if rig else []))
         wall, cpu, line = timed(argv, env)
         warm, _, _ = timed(argv, env)
     return wall, cpu, warm, line
@@ -134,6 +141,9 @@ def main():
     ap.add_argument("--parts", nargs="*", type=Path, default=None, metavar="PART.json")
     ap.add_argument("--engines", default="native,pymunk", help="the engines of --compile (default native,pymunk)")
     ap.add_argument("--no-trials", action="store_true", help="skip the trials-per-second tables")
+    ap.add_argument("--goal", default=None, metavar="EDGE:PALM",
+                    help="--compile one goal, certified (as plancc compile does by default), not --all-goals")
+    ap.add_argument("--rig", type=Path, default=None, metavar="RIG.json", help="the rig of --compile")
     args = ap.parse_args()
     if not native.available():
         raise SystemExit(f"the native engine is not built ({native.MISSING}): run tools/setup.sh")
@@ -142,13 +152,14 @@ def main():
     if not args.no_trials:
         bench(part.geometry, rig, args.repeat)
     if args.compile:
-        print("\ncalibrated compiles (--all-goals, default --jobs; cold: empty PLANCC_CACHE_DIR, "
-              "warm: again with its table):")
+        what = f"--goal {args.goal}, certified" if args.goal else "--all-goals"
+        print(f"\ncalibrated compiles ({what}, default --jobs{', --rig ' + str(args.rig) if args.rig else ''}; "
+              "cold: empty PLANCC_CACHE_DIR, warm: again with its table):")
         print("| part | engine | cold wall s | cold CPU s | warm wall s | result |")
         print("|---|---|---|---|---|---|")
         for part in args.parts or [ROOT / "parts/house.json"]:
             for engine in args.engines.split(","):
-                wall, cpu, warm, line = compile_times(Path(part), engine)
+                wall, cpu, warm, line = compile_times(Path(part), engine, args.goal, args.rig)
                 print(f"| {Path(part).stem} | {engine} | {wall:.0f} | {cpu:.0f} | {warm:.1f} | {line} |",
                       flush=True)
 

@@ -18,6 +18,7 @@ from plancc.plan.trajectory import sample
 
 FAILURES = ("fell_off", "jammed", "moving", "no_fit")  # no_fit: the part cannot sit there
 SAMPLE_RATE_HZ = 100.0   # the commanded trajectory handed to the simulator
+SQUEEZE_DWELL = 0.1      # s after the squeeze to phi (the release and the tilt dwell Uncertainty.dwell)
 
 
 def cell_seed(seed: int, state: State, direction: str, phi_index: int,
@@ -58,7 +59,8 @@ def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig, slow: bool 
     release: the cone opens squeeze_deg again, holding the palm the part
     landed on level, which lets a part that ended wedged against the upper
     palm fall onto the lower one. The trial is classified after the release.
-    `slow`: the tilt runs at unc.slow_omega."""
+    `slow`: the tilt runs at unc.slow_omega. The squeeze and the release
+    run at unc.squeeze_speed."""
     on_left = state.palm == LEFT
     tilt_omega = unc.slow_omega if slow else unc.omega
     phi0 = release_phi(phi, unc.squeeze_deg)
@@ -69,12 +71,12 @@ def trial_plan(phi: float, state: State, unc: Uncertainty, rig: Rig, slow: bool 
     steps = []
     if phi0 - phi > 1e-6:
         steps.append(PlanStep("SQUEEZE_HOLD_LEFT" if on_left else "SQUEEZE_HOLD_RIGHT", phi,
-                              level(phi, on_left), unc.omega, 0.1))
+                              level(phi, on_left), unc.squeeze_speed, SQUEEZE_DWELL))
     steps.append(PlanStep("TILT_CW" if on_left else "TILT_CCW", phi, level(phi, not on_left),
                           tilt_omega, unc.dwell))
     if phi0 - phi > 1e-6:
         steps.append(PlanStep("SQUEEZE_HOLD_RIGHT" if on_left else "SQUEEZE_HOLD_LEFT", phi0,
-                              level(phi0, not on_left), unc.omega, unc.dwell))
+                              level(phi0, not on_left), unc.squeeze_speed, unc.dwell))
     return Plan(steps=tuple(steps), load_phi=phi0, load_beta=level(phi0, on_left), accel=unc.accel,
                 start=state, goal=state, edge_count=1, mu_max=unc.mu[1], restitution=unc.restitution[1],
                 fingerprint=0, margin_min_deg=0.0)

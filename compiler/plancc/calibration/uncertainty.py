@@ -22,7 +22,8 @@ class Uncertainty:
     the cone is before the squeeze that brings it to phi, and after the
     release that follows the tilt; dwell: after the tilt and after the release (s);
     slow_omega: a second, slower palm speed sampled where the first one is
-    not certain (0: none).
+    not certain (0: none); squeeze_omega: the palm speed of the squeeze
+    before the tilt and of the release after it (0: omega).
     """
 
     mu: tuple[float, float] = (0.02, 0.2)
@@ -38,6 +39,12 @@ class Uncertainty:
     dwell: float = 0.5
     seed: int = 0
     slow_omega: float = 0.0
+    squeeze_omega: float = 0.0
+
+    @property
+    def squeeze_speed(self) -> float:
+        """The palm speed of the squeezes and releases (rad/s)."""
+        return self.squeeze_omega or self.omega
 
     def problem(self) -> str | None:
         """Why this uncertainty cannot be used, or None."""
@@ -59,6 +66,8 @@ class Uncertainty:
         if not (self.slow_omega == 0 or MIN_SLOW_OMEGA <= self.slow_omega < self.omega):
             return (f"the slower calibration speed must be 0 (none) or lie in [{MIN_SLOW_OMEGA:g}, "
                     f"{self.omega:g}) rad/s, not {self.slow_omega:g}")
+        if not (self.squeeze_omega == 0 or self.squeeze_omega >= MIN_SLOW_OMEGA):
+            return f"the squeeze speed must be 0 (the tilt's) or at least {MIN_SLOW_OMEGA:g} rad/s"
         return None
 
     def as_json(self) -> dict:
@@ -67,4 +76,6 @@ class Uncertainty:
         d["start_pos"] = list(self.start_pos)
         if not self.slow_omega:
             del d["slow_omega"]   # so a table without it keeps its cache key
+        if not self.squeeze_omega:
+            del d["squeeze_omega"]
         return d

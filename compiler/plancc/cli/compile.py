@@ -8,7 +8,7 @@ import json
 import math
 
 from plancc import api
-from plancc.cli.args import add_engine_option, int_type, nonnegative_number, range_type
+from plancc.cli.args import add_engine_option, int_type, nonnegative_number, positive_number, range_type
 from plancc.cli.certification import (add_certification_options, certificate_text, certify_of,
                                       not_certified_reason, wants_certificate, with_header_certificate)
 from plancc.cli.output import write_file
@@ -35,10 +35,20 @@ def add_calibration_options(c) -> None:
                    help="finest spacing of the sampled openings (default: 1)")
     g.add_argument("--calib-coarse", type=nonnegative_number, default=None, metavar="DEG",
                    help="first grid of openings, refined near changes (default: 4)")
+    g.add_argument("--calib-speed", type=positive_number, default=None, metavar="RAD_S",
+                   help="palm speed of the calibrated tilts, squeezes and releases, which the plan uses "
+                        f"(default: {api.DEFAULT_CALIB_SPEED:g} on the thesis rig, scaled to the rig's gravity "
+                        "and palm length, at most its omega_max_rad_s; docs/calibration.md, \"Speeds\")")
+    g.add_argument("--calib-accel", type=positive_number, default=None, metavar="RAD_S2",
+                   help=f"palm acceleration of the calibration and the plan (default: {api.DEFAULT_CALIB_ACCEL:g} "
+                        "on the thesis rig, scaled likewise)")
+    g.add_argument("--calib-squeeze", type=nonnegative_number, default=None, metavar="RAD_S",
+                   help="a palm speed of its own for the squeeze before each tilt and the release after it "
+                        "(default: 0, the tilt's)")
     g.add_argument("--calib-slow", type=nonnegative_number, default=0.0, metavar="RAD_S",
                    help="also calibrate the tilt at this slower palm speed where the calibration speed "
-                        "(0.5 rad/s) is not certain, and let the plan use it there (default: 0, off; "
-                        "its second pass takes half to once as long as the first, docs/calibration.md)")
+                        "is not certain, and let the plan use it there (default: 0, off; its second pass "
+                        "takes half to once as long as the first, docs/calibration.md)")
     g.add_argument("--calib-seed", type=int, default=0, metavar="S", help="seed of the calibration trials")
     g.add_argument("--jobs", type=int_type(1, 1024, "--jobs"), default=None, metavar="J",
                    help="processes for the calibration (default: one per core)")
@@ -50,10 +60,13 @@ def add_calibration_options(c) -> None:
     add_engine_option(g)
 
 
-def uncertainty_of(args, mu_max: float):
+def uncertainty_of(args, mu_max: float, rig):
     """The calibration's Uncertainty from the command line; what it does not
     give, from the rig file's measured keys (plancc rig calibrate,
-    docs/rig-setup.md), else the defaults."""
+    docs/rig-setup.md), else the defaults; its speeds at most the rig's
+    omega_max and scaled to it (plancc.api.calibration_speeds)."""
+    speeds = api.calibration_speeds(rig, args.calib_speed, args.calib_slow, args.calib_accel,
+                                    args.calib_squeeze)
     measured = api.measured_of(args.rig) if args.rig else {}
     mu_range = args.mu_range or measured.get("mu_range")
     restitution_range = args.restitution_range or measured.get("restitution_range") or (0.0, 0.3)
@@ -61,7 +74,7 @@ def uncertainty_of(args, mu_max: float):
     return api.make_uncertainty(mu_max, mu_range=mu_range, restitution_range=restitution_range,
                                 calib_error_deg=calib, trials=args.calib_trials,
                                 fine_deg=args.calib_step, coarse_deg=args.calib_coarse,
-                                slow_omega=args.calib_slow, seed=args.calib_seed)
+                                seed=args.calib_seed, **speeds)
 
 
 def add_compile_parser(sub) -> argparse.ArgumentParser:
@@ -84,7 +97,7 @@ def add_compile_parser(sub) -> argparse.ArgumentParser:
     c.add_argument("--settle", type=nonnegative_number, default=None, metavar="S",
                    help="homing plans: hold the loading pose S seconds before the first motion, for the "
                         f"dropped part to slide down to the hinge (default: {api.DEFAULT_SETTLE:g} with the "
-                        "calibrated model, else 0)")
+                        "calibrated model on the thesis rig, scaled to the rig as --calib-speed; else 0)")
     c.add_argument("--exact-orientation", action="store_true",
                    help="for a symmetric part, ask for exactly the goal state, not any state that looks the "
                         "same (by default a symmetric part is oriented modulo its rotations)")
@@ -110,7 +123,7 @@ def planner_of(args):
     api.check_size(part, rig, force=args.force_size)
     api.check_states(part, args.goal, args.start)   # before a calibration of minutes, not after
     api.restitution_of(part, args.restitution)
-    unc = uncertainty_of(args, mu_max) if MODELS[args.model].uses_calibration else None
+    unc = uncertainty_of(args, mu_max, rig) if MODELS[args.model].uses_calibration else None
     planner = api.make_planner(part, rig, mu_max, args.model, restitution=args.restitution,
                                settle=args.settle, modulo_symmetry=not args.exact_orientation,
                                uncertainty=unc, jobs=args.jobs,

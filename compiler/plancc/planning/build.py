@@ -17,7 +17,8 @@ def build_plan(planner, res, start: State | None) -> Plan:
     (the resting palm held horizontal) and the tilt; with a model that
     releases, the release after every tilt."""
     opts, rig = planner.opts, planner.rig
-    common = dict(accel=opts.accel, start=start, goal=res.goal, edge_count=planner.geom.n,
+    prof = planner.model.motion_profile(planner)
+    common = dict(accel=prof.accel, start=start, goal=res.goal, edge_count=planner.geom.n,
                   mu_max=planner.mu_max, restitution=planner.e,
                   fingerprint=fingerprint(planner.geom, rig), model=planner.model.name,
                   uncertainty=planner.model.plan_uncertainty(planner), sliding_transfer=rig.sliding_transfer)
@@ -42,7 +43,7 @@ def build_plan(planner, res, start: State | None) -> Plan:
     def squeeze(palm, phi, dwell):
         bm = beta_max(phi)
         out.append(PlanStep("SQUEEZE_HOLD_LEFT" if palm == LEFT else "SQUEEZE_HOLD_RIGHT", phi,
-                            bm if palm == LEFT else -bm, rig.omega_max, dwell))
+                            bm if palm == LEFT else -bm, prof.squeeze_omega, dwell))
 
     phi_prev = first.phi
     for i, info in enumerate(res.steps):
@@ -52,17 +53,17 @@ def build_plan(planner, res, start: State | None) -> Plan:
             # open (the release of the last tilt) to squeeze_deg above both
             # openings, then squeeze to this one
             top = release_phi(max(phi_prev, w.phi), sq)
-            squeeze(on, top, opts.dwell_tilt)
+            squeeze(on, top, prof.dwell_tilt)
             if top - w.phi > 1e-9:
-                squeeze(on, w.phi, opts.dwell_squeeze)
+                squeeze(on, w.phi, prof.dwell_squeeze)
         elif i > 0 and abs(w.phi - phi_prev) > 1e-9:
-            squeeze(on, w.phi, opts.dwell_squeeze)
+            squeeze(on, w.phi, prof.dwell_squeeze)
         bm = beta_max(w.phi)
         kind = "TILT_CW" if w.direction == CW else "TILT_CCW"
-        out.append(PlanStep(kind, w.phi, -bm if w.direction == CW else bm, info.omega, opts.dwell_tilt))
+        out.append(PlanStep(kind, w.phi, -bm if w.direction == CW else bm, info.omega, prof.dwell_tilt))
         phi_prev = w.phi
     if release:
         last = res.steps[-1].window.direction
-        squeeze(RIGHT if last == CW else LEFT, release_phi(phi_prev, sq), opts.dwell_tilt)
+        squeeze(RIGHT if last == CW else LEFT, release_phi(phi_prev, sq), prof.dwell_tilt)
     return Plan(steps=tuple(out), load_phi=load[0], load_beta=load[1],
                 margin_min_deg=res.margin_min_deg, **common)

@@ -18,19 +18,33 @@ The planner asks its model, never tests its name:
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from plancc.calibration.motions import calibrated_motions
+from plancc.calibration.trials import SQUEEZE_DWELL
 from plancc.formats.planfile import MAX_STEPS
 from plancc.formats.planmeta import PlanUncertainty
 from plancc.mechanics.transitions import Motion, theorem16_motions
 from plancc.planning import diagnosis
-from plancc.planning.search import NARROW_DEG, Window, middle_opening
+from plancc.plan.trajectory import profile_time
+from plancc.planning.search import NARROW_DEG, Window, WindowCost, middle_opening
 
 # a plan of n motions has a tilt and a squeeze per motion but the first, and
 # a settle at the loading pose: at most 2n steps of the file's 48 (v2)
 MAX_PLAN_MOTIONS = MAX_STEPS // 2                 # 24
 # a calibrated plan has a release, a squeeze and a tilt per motion (3n steps)
 MAX_PLAN_MOTIONS_CALIBRATED = MAX_STEPS // 3      # 16
+
+
+class Profile(NamedTuple):
+    """How a model's plan moves (plancc.planning.build): the palm
+    acceleration (rad/s^2), the squeezes' top speed (rad/s), the dwell after
+    a tilt and a release, and after a squeeze (s)."""
+
+    accel: float
+    squeeze_omega: float
+    dwell_tilt: float
+    dwell_squeeze: float
 
 
 def robust_chooser(opts, rig_phi_lo: float):
@@ -73,6 +87,16 @@ class PlanningModel:
     def speed_cap(self, planner, window: Window, omega_impact: float) -> tuple[float, float]:
         """(top speed of the step, its impact bound as the plan takes it)."""
         return planner.rig.omega_max, omega_impact
+
+    def motion_profile(self, planner) -> "Profile":
+        """The acceleration, squeeze speed and dwells of the model's plans."""
+        o = planner.opts
+        return Profile(o.accel, planner.rig.omega_max, o.dwell_tilt, o.dwell_squeeze)
+
+    def window_cost(self, planner) -> WindowCost | None:
+        """What the search sums to rank plans of equal robustness, or None:
+        the geometric models count motions (the thesis' criterion)."""
+        return None
 
     def plan_uncertainty(self, planner) -> PlanUncertainty:
         """What the plan file records the plan was made for: a geometric
@@ -136,6 +160,30 @@ class CalibratedModel(PlanningModel):
         if omega_impact <= 0.0:
             omega_impact = top
         return top, omega_impact
+
+    def motion_profile(self, planner) -> "Profile":
+        # what the calibration's trials did (plancc.calibration.trials.trial_plan)
+        u = planner.calibration.uncertainty
+        return Profile(u.accel, min(planner.rig.omega_max, u.squeeze_speed), u.dwell, SQUEEZE_DWELL)
+
+    def window_cost(self, planner) -> WindowCost:
+        """The estimated time of a window's motion: the tilt at its speed
+        (the palms travel pi - phi), the release and the squeeze back
+        (squeeze_deg each, at the calibration's squeeze speed) and the dwells
+        (plancc.planning.build). The squeeze between two openings that differ
+        by more than squeeze_deg takes longer; the search does not know the
+        previous opening, the plan's cycle time (GoalResult.cycle_time) does."""
+        u = planner.calibration.uncertainty
+        prof = self.motion_profile(planner)
+        top = min(planner.rig.omega_max, u.omega)
+        squeeze = 2.0 * profile_time(math.radians(u.squeeze_deg), prof.squeeze_omega, prof.accel)[0]
+        fixed = squeeze + 2.0 * prof.dwell_tilt + prof.dwell_squeeze
+
+        def cost(w: Window) -> float:
+            omega = top if w.omega is None else min(top, w.omega)
+            return profile_time(math.pi - w.phi, omega, prof.accel)[0] + fixed
+
+        return cost
 
     def plan_uncertainty(self, planner) -> PlanUncertainty:
         """The calibration's uncertainty: what its trials sampled."""

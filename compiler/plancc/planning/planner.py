@@ -115,7 +115,7 @@ class Planner:
         self.motions = self.model.motions(self)
         lo, _ = rig.tilt_phi_range()
         self.search = SetSearch(self.rests, self.motions, self.model.chooser(self.opts, lo), lo,
-                                self.model.narrow_deg)
+                                self.model.narrow_deg, self.model.window_cost(self))
 
     # the frictionless destination of each state in each Theorem-16 interval
     def _destinations(self, direction: str, phi: float) -> dict:

@@ -59,6 +59,10 @@ class Step:
 # flag says whether lo is a Lemma-9 breakpoint (not a rig limit).
 OpeningChooser = Callable[[float, float, bool], "tuple[float, float] | None"]
 
+# The estimated time (s) of the motion a window stands for: its squeeze, tilt
+# and release at the window's speed (plancc.planning.models, window_cost).
+WindowCost = Callable[[Window], float]
+
 # the margins (deg) under which a window of the calibrated model counts as
 # narrow, for the search's second criterion (SetSearch.search)
 NARROW_DEG = (1.0, 2.0, 4.0, 8.0)
@@ -80,9 +84,12 @@ class SetSearch:
     """Backchaining plan search over sets of rest states for one motion set."""
 
     def __init__(self, states: list[State], motions: list[Motion], choose: OpeningChooser,
-                 rig_phi_lo: float, narrow_deg: tuple = ()):
+                 rig_phi_lo: float, narrow_deg: tuple = (), cost: WindowCost | None = None):
         self.states = list(states)
         self.narrow_deg = tuple(narrow_deg)
+        # with a cost, the second pass ranks plans by their summed cost (an
+        # estimate of the cycle, s) where it would count motions
+        self.cost = cost
         self.index = {s: i for i, s in enumerate(self.states)}
         self.choose = choose
         self.rig_phi_lo = rig_phi_lo
@@ -183,7 +190,7 @@ class SetSearch:
         all wide).
 
         When that plan has more than `max_motions` motions (what a plan file
-        holds), the shortest plan of margin at least M is returned instead
+        holds), the plan of margin at least M with the fewest motions is returned instead
         (it may be longer still; the caller rejects it).
 
         (One pass ordered by (margin, length) would be wrong: a set reached
@@ -205,16 +212,19 @@ class SetSearch:
             m_star = min(m_star, max(self.narrow_deg))
         bins = ([m_star + 0.25] + [t for t in self.narrow_deg if t > m_star + 0.25]) if self.narrow_deg else []
 
+        cost = self.cost or (lambda w: 1)
+
         def narrow_counts(label, w):
-            # (narrow counts..., motions, slower ones, -smallest margin: the wider among equals)
+            # (narrow counts..., motions or their cost, slower ones, -smallest margin: the wider among equals)
             return (tuple(n + (w.margin_deg < t) for n, t in zip(label, bins))
-                    + (label[-3] + 1, label[-2] + (w.omega is not None), max(label[-1], -w.margin_deg)))
+                    + (label[-3] + cost(w), label[-2] + (w.omega is not None), max(label[-1], -w.margin_deg)))
 
         found = self._best(start_m, goal_m, (0,) * (len(bins) + 2) + (-math.inf,), narrow_counts,
                            m_star - 1e-9)
         steps = self._plan(found[1], start_m)
         if bins and max_motions is not None and len(steps) > max_motions:
             bins = []
+            cost = lambda w: 1   # noqa: E731 (narrow_counts reads it): the fewest motions now
             found = self._best(start_m, goal_m, (0, 0, -math.inf), narrow_counts, m_star - 1e-9)
             steps = self._plan(found[1], start_m)
         return steps
