@@ -140,6 +140,19 @@ def calibration_summary(path: str) -> dict:
     return sm
 
 
+def friction_split(run_doc: dict) -> tuple[str, str]:
+    """Successes ('k/n') of a sweep row's trials with mu >= tan m and with
+    mu < tan m, m its servo error ('—' when none)."""
+    import math
+
+    t = math.tan(math.radians(run_doc["calib_error_deg"]))
+    out = []
+    for keep in (lambda mu: mu >= t, lambda mu: mu < t):
+        got = [x["outcome"] == "success" for x in run_doc["trial_list"] if keep(x["mu"])]
+        out.append(f"{sum(got)}/{len(got)}" if got else "—")
+    return out[0], out[1]
+
+
 def success(run_doc: dict) -> str:
     lo, hi = run_doc["wilson95"]
     return (f"{run_doc['success']}/{run_doc['trials']} ({pct(run_doc['success_rate'])}) | "
@@ -322,11 +335,15 @@ def main() -> int:
     for name, model, g, doc in sweeps:
         lines += ["", f"Calibration sweep, {name} {model} plan to {g} "
                   f"({doc['runs'][0]['trials']} trials per row, each servo off by exactly ±m):", "",
-                  "| servo error m | success | Wilson 95 % |", "|---|---|---|"]
+                  "| servo error m | success | Wilson 95 % | of the trials with μ ≥ tan m | with μ < tan m |",
+                  "|---|---|---|---|---|"]
         for r in doc["runs"]:
             lo, hi = r["wilson95"]
             lines.append(f"| {r['calib_error_deg']:g}° | {r['success']}/{r['trials']} "
-                         f"({pct(r['success_rate'])}) | {pct(lo)}–{pct(hi)} |")
+                         f"({pct(r['success_rate'])}) | {pct(lo)}–{pct(hi)} | "
+                         + " | ".join(friction_split(r)) + " |")
+        lines += ["", "Below μ = tan m a part slides on a palm that should be level and is tilted "
+                  "by m away from the hinge, whatever the plan (docs/calibration.md, \"Limits\")."]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.doc:
