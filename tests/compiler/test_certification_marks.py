@@ -7,11 +7,12 @@ from types import SimpleNamespace
 
 from plancc.calibration.table import CalibrationTable, Cell
 from plancc.calibration.uncertainty import Uncertainty
-from plancc.certification.marks import (Mark, failure_marks, marked_table, marks_from_json, marks_json,
-                                        tilt_of_step)
+from plancc.certification.marks import (Mark, failure_marks, loading_avoid, marked_table, marks_from_json,
+                                        marks_json, tilt_of_step)
 from plancc.formats.planfile import Step
 from plancc.model.states import State
 from plancc.plan.replay import UNMODELLED
+from plancc.sim import Drop
 from plancc.verify.trials import TrialParams, TrialResult
 
 A_L, B_R, C_L, D_R = State(0, "left"), State(1, "right"), State(2, "left"), State(3, "right")
@@ -70,6 +71,55 @@ def test_failure_marks_name_the_motion_the_trial_left_the_plan_in():
     marks = failure_marks(plan, setup, [p for p, _ in (ok, bad1, bad2)], [r for _, r in (ok, bad1, bad2)], t)
     assert marks == [Mark(A_L, "cw", 4, "3:right"), Mark(B_R, "ccw", 2, "fell_off")]
     assert marks_from_json(marks_json(marks)) == marks
+
+
+def test_a_drop_that_fails_in_the_loading_v_marks_the_loading_opening():
+    """A dropped part jammed from the settle on, or one that never lay flat
+    before the first tilt ended, is a mark of the loading V (no state), which
+    marks no cell; a drop that came to rest on a palm marks its cell."""
+    plan, setup = plan_and_setup()
+    drop = Drop(0.5, 1.0, 0.5)
+
+    def dropped(i, observed, state):
+        p, r = trial(i, observed, state)
+        return p._replace(start=drop) if hasattr(p, "_replace") else TrialParams(
+            p.index, drop, p.start_pos, p.mu, p.restitution, p.calib_error, p.seed), r
+
+    jam = dropped(4, ("jammed", "jammed", "jammed", "jammed", "jammed", "jammed", "jammed"), None)
+    flat = dropped(5, (A_L, A_L, A_L, D_R, D_R, D_R, D_R), D_R)
+    t = table()
+    marks = failure_marks(plan, setup, [jam[0], flat[0]], [jam[1], flat[1]], t)
+    assert marks == [Mark(None, "cw", 4, "jammed"), Mark(A_L, "cw", 4, "3:right")]
+    assert marks_from_json(marks_json(marks)) == marks
+    assert loading_avoid(marks, t) == {("cw", t.phi(4))}
+    m = marked_table(t, marks[:1])
+    assert m.cells == t.cells
+
+
+def test_the_search_opens_no_plan_at_an_avoided_loading_v():
+    """SetSearch.search(avoid_first=...): no plan starts with a window of
+    that direction holding that opening; others may."""
+    import math
+
+    from plancc.mechanics.transitions import Motion
+    from plancc.planning.search import SetSearch, middle_opening
+
+    a, b = State(0, "left"), State(1, "right")
+    deg = math.radians
+    # cw tilts: both 30..60 and 90..120 deg take a:left to b:right
+    motions = [Motion("cw", deg(30), deg(60), {a: frozenset([b])}),
+               Motion("cw", deg(60), deg(90), {}),
+               Motion("cw", deg(90), deg(120), {a: frozenset([b])})]
+    s = SetSearch([a, b], motions, middle_opening, deg(30))
+    first = s.search(frozenset([a, b]), frozenset([b]))
+    assert len(first) == 1
+    avoid = {("cw", first[0].window.phi)}
+    other = s.search(frozenset([a, b]), frozenset([b]), avoid_first=avoid)
+    assert len(other) == 1 and not (other[0].window.phi_lo <= first[0].window.phi <= other[0].window.phi_hi)
+    # a ccw loading V is not avoided by a cw mark; avoiding both windows leaves no plan
+    both = avoid | {("cw", other[0].window.phi)}
+    assert s.search(frozenset([a, b]), frozenset([b]), avoid_first=both) is None
+    assert s.search(frozenset([a, b]), frozenset([b]), avoid_first={("ccw", first[0].window.phi)}) == first
 
 
 def test_a_part_on_the_other_palm_is_not_marked():

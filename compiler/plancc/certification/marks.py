@@ -2,7 +2,9 @@
 "Certification"): the (state, direction, opening) cells that the failed
 trials passed when they left the plan, and a copy of the table in which
 those cells also count what was seen there, so that they are no longer
-certain and the planner avoids them.
+certain and the planner avoids them; and the loading V openings in which
+dropped parts failed before they came to rest on a palm, which the planner
+does not open a homing plan at again.
 
 A calibrated plan's motion is a squeeze, a tilt and a release
 (plancc.planning.build), which is one calibration trial
@@ -29,9 +31,12 @@ SQUEEZES = ("SQUEEZE_HOLD_LEFT", "SQUEEZE_HOLD_RIGHT")
 class Mark(NamedTuple):
     """One outcome seen where the table promised another: from `state`, the
     tilt `direction` at grid point `j` ended in `outcome` (a table outcome
-    key: 'EDGE:PALM' by index, or a failure kind)."""
+    key: 'EDGE:PALM' by index, or a failure kind). `state` None: a part
+    dropped into the loading V (a homing plan's start, which no table cell
+    starts from) failed there or in the first tilt, the loading V being the
+    opening of that tilt (`loading_avoid`)."""
 
-    state: State
+    state: State | None
     direction: str
     j: int
     outcome: str
@@ -63,6 +68,7 @@ def failure_marks(plan, setup, params, results, table: CalibrationTable) -> list
     release. Only moves of the part the tilt acts on are marked (it lies on
     the tilt's start palm)."""
     kinds = setup.step_kinds
+    first_tilt = next((i for i, k in enumerate(kinds) if k in TILTS), None)
     marks = []
     for p, r in zip(params, results):
         if trial_class(r, setup.goal_set) == SUCCESS:
@@ -71,6 +77,8 @@ def failure_marks(plan, setup, params, results, table: CalibrationTable) -> list
         if k is None:
             k = len(kinds) - 1
         t = tilt_of_step(kinds, k)
+        if t is None and first_tilt is not None and k < first_tilt:
+            t = first_tilt      # the settle at the loading V: the first tilt's opening
         if t is None:
             continue
         first = t - 1 if t >= 1 and kinds[t - 1] in SQUEEZES else t
@@ -78,10 +86,21 @@ def failure_marks(plan, setup, params, results, table: CalibrationTable) -> list
         after_i = t + 1 if t + 1 < len(kinds) and kinds[t + 1] in SQUEEZES else t
         after = _key(r.observed[after_i])
         d = TILTS[kinds[t]]
+        if t == first_tilt and not isinstance(p.start, State) and not isinstance(before, State):
+            # a drop that never came to rest on a palm before the first tilt ended
+            marks.append(Mark(None, d, table.index(plan.steps[t].phi), after or "jammed"))
+            continue
         if not isinstance(before, State) or after is None or before.palm != start_palm(d):
             continue
         marks.append(Mark(before, d, table.index(plan.steps[t].phi), after))
     return marks
+
+
+def loading_avoid(marks, table: CalibrationTable) -> frozenset:
+    """(direction, phi) of each loading V that dropped parts failed in (the
+    marks with no state): the search is not to open a homing plan there
+    again (plancc.planning.search.SetSearch.search, `avoid_first`)."""
+    return frozenset((m.direction, table.phi(m.j)) for m in marks if m.state is None)
 
 
 def marked_table(table: CalibrationTable, marks) -> CalibrationTable:
@@ -91,6 +110,8 @@ def marked_table(table: CalibrationTable, marks) -> CalibrationTable:
     out = copy.copy(table)
     out.cells = {k: dict(v) for k, v in table.cells.items()}
     for m in marks:
+        if m.state is None:
+            continue    # a loading V: no cell (loading_avoid)
         got = out.cells.setdefault((m.state, m.direction), {})
         base = got.get(m.j) or table.cell_at(m.state, m.direction, m.j)
         counts = dict(base.counts) if base is not None else {}
@@ -100,8 +121,9 @@ def marked_table(table: CalibrationTable, marks) -> CalibrationTable:
 
 
 def marks_json(marks) -> list:
-    return [[m.state.edge, m.state.palm, m.direction, m.j, m.outcome] for m in marks]
+    return [[None if m.state is None else m.state.edge, None if m.state is None else m.state.palm,
+             m.direction, m.j, m.outcome] for m in marks]
 
 
 def marks_from_json(rows) -> list[Mark]:
-    return [Mark(State(int(e), str(p)), str(d), int(j), str(o)) for e, p, d, j, o in rows]
+    return [Mark(None if e is None else State(int(e), str(p)), str(d), int(j), str(o)) for e, p, d, j, o in rows]

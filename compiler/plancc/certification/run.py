@@ -30,12 +30,12 @@ from typing import Callable
 from typing import NamedTuple
 
 from plancc.calibration.cache import cache_dir
-from plancc.certification.marks import failure_marks, marked_table, marks_from_json, marks_json
+from plancc.certification.marks import failure_marks, loading_avoid, marked_table, marks_from_json, marks_json
 from plancc.formats.planfile import encode_plan
 from plancc.verify.certify import MAX_TRIALS, TARGET, Certificate, certify
 
 FORMAT = "plancc-certificate"
-VERSION = 2          # 2: the marks of a failed certification are kept with it
+VERSION = 3          # 2: the marks of a failed certification are kept with it; 3: loading V marks
 MAX_ROUNDS = 3       # plans again on a marked table at most this often
 
 
@@ -166,8 +166,10 @@ def certify_goal(part, rig, planner, res, backend, *, start=None, max_rounds: in
         if cert.certified or i == max_rounds or not new:
             break
         table = marked_table(table, new)
+        avoid = cur_planner.avoid_first | loading_avoid(new, table)
         cur_planner = Planner(part.geometry, rig, planner.mu_max, planner.e, planner.opts, calibration=table)
         cur_planner.calibration_file = planner.calibration_file
+        cur_planner.avoid_first = avoid
         cur = cur_planner.plan(res.goal, start)
         if not cur.reachable:
             rounds.append(Round(None, cert, []))

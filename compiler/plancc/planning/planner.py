@@ -101,6 +101,9 @@ class Planner:
             raise ValueError("the calibrated model needs a calibration table, and only it uses one")
         self.calibration = calibration
         self.calibration_file: str | None = None   # where the table is cached (plancc.api.make_planner)
+        # (direction, phi) of loading V openings a homing plan is not to start at
+        # (plancc.certification.marks.loading_avoid)
+        self.avoid_first: frozenset = frozenset()
         self.rule = rule or thesis_friction_rule(geom, mu_max)
         # a planner for the same part and rig shares its tilt caches (they do not
         # depend on friction or on the planning options)
@@ -161,7 +164,8 @@ class Planner:
         if goal not in self.rests:
             res.reason = "not a rest state: the part cannot stay on that edge"
             return res
-        steps = self.search.search(starts, goal_set, max_motions=self.max_motions)
+        steps = self.search.search(starts, goal_set, max_motions=self.max_motions,
+                                   avoid_first=self.avoid_first if start is None else ())
         if steps is None or len(steps) > self.max_motions:
             res.reason = self.explain(goal, start, steps)
             return res

@@ -114,6 +114,7 @@ class SetSearch:
         self.palm_mask = {p: self.mask(s for s in self.states if s.palm == p) for p in (LEFT, RIGHT)}
         # per key, the Window of each run (j, k) of its intervals, once chosen (runs)
         self._windows: dict[tuple, dict] = {}
+        self._avoid: tuple = ()   # the current search's avoid_first
 
     def mask(self, states) -> int:
         m = 0
@@ -168,7 +169,8 @@ class SetSearch:
             phi += 1e-6
         return Window(direction, lo, hi, phi, margin, omega)
 
-    def search(self, start: frozenset, goal: frozenset, max_motions: int | None = None) -> list[Step] | None:
+    def search(self, start: frozenset, goal: frozenset, max_motions: int | None = None,
+               avoid_first=()) -> list[Step] | None:
         """The most robust plan taking every state of `start` into `goal`.
 
         Two passes. First the best smallest margin M over all plans (a
@@ -193,6 +195,10 @@ class SetSearch:
         holds), the plan of margin at least M with the fewest motions is returned instead
         (it may be longer still; the caller rejects it).
 
+        `avoid_first`: (direction, phi) pairs; no plan starts with a window
+        of that direction whose run of openings holds that phi (a loading V
+        that dropped parts failed in, plancc.certification.marks).
+
         (One pass ordered by (margin, length) would be wrong: a set reached
         early by a long path with wide windows hides its subsets reached
         later by short ones, though the plan's margin ends up the same.)"""
@@ -204,6 +210,7 @@ class SetSearch:
         def bottleneck(label, w):
             return (max(label[0], -w.margin_deg), label[1] + 1)
 
+        self._avoid = tuple(avoid_first)
         best = self._best(start_m, goal_m, (-math.inf, 0), bottleneck, -math.inf)
         if best is None:
             return None
@@ -257,7 +264,8 @@ class SetSearch:
                         continue
                     entry_back = (w, pred, node, back)
                     k = extend(label, w)
-                    if first_ok == 0 and (start_m & self.palm_mask[start_palm(d)]) & ~pred == 0:
+                    if first_ok == 0 and (start_m & self.palm_mask[start_palm(d)]) & ~pred == 0 \
+                            and not any(d == a and w.phi_lo <= phi <= w.phi_hi for a, phi in self._avoid):
                         heapq.heappush(heap, (k, next(tie), -1, entry_back))
                     heapq.heappush(heap, (k, next(tie), pred, entry_back))
         return None
