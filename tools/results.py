@@ -326,12 +326,17 @@ def main() -> int:
               + (f"; the engine {engines[0]}, and the success on {', '.join(engines[1:])} (the same trials)"
                  if args.engines else "") + ":", ""]
     lines += table(rows, engines[1:], args.certify)
-    cycles = sorted(r["cycle"] for r in rows if r.get("verify") is not None and r["model"] == "calibrated")
-    if args.certify and cycles:
+    if args.certify:
         import statistics
-        lines += ["", f"Calibrated plans certified: {len(cycles)} of "
-                  f"{sum(r['model'] == 'calibrated' for r in rows)} candidates; their cycle: median "
-                  f"{statistics.median(cycles):.1f} s, {cycles[0]:.1f}–{cycles[-1]:.1f} s."]
+        lines += ["", "Calibrated plans certified, per part, and their cycle:", "",
+                  "| part | certified | of the candidates | median cycle (s) | shortest | longest |",
+                  "|---|---|---|---|---|---|"]
+        for name in dict.fromkeys(r["part"] for r in rows if r["model"] == "calibrated"):
+            mine = [r for r in rows if r["part"] == name and r["model"] == "calibrated"]
+            cycles = sorted(r["cycle"] for r in mine if r.get("verify") is not None)
+            lines.append(f"| {name} | {len(cycles)} | {len(mine)} | "
+                         + (f"{statistics.median(cycles):.1f} | {cycles[0]:.1f} | {cycles[-1]:.1f} |"
+                            if cycles else "— | — | — |"))
     for name, model, g, doc in sweeps:
         lines += ["", f"Calibration sweep, {name} {model} plan to {g} "
                   f"({doc['runs'][0]['trials']} trials per row, each servo off by exactly ±m):", "",
