@@ -156,19 +156,10 @@ def make_uncertainty(mu_max: float, *, mu_range=None, restitution_range=(0.0, 0.
     u = Uncertainty(mu=mu_range or (default_mu_floor(calib_error_deg, mu_max), mu_max),
                     restitution=restitution_range, calib_error_deg=calib_error_deg,
                     seed=seed, slow_omega=slow_omega, squeeze_omega=squeeze_omega)
-    if omega is not None:
-        u = replace(u, omega=omega)
-    if accel is not None:
-        u = replace(u, accel=accel)
-    if dwell is not None:
-        u = replace(u, dwell=dwell)
-    if trials is not None:
-        u = replace(u, trials=trials)
-    if fine_deg is not None:
-        u = replace(u, fine_deg=fine_deg)
-    if coarse_deg is not None:
-        u = replace(u, coarse_deg=coarse_deg)
-    elif u.coarse_deg < u.fine_deg:
+    given = {"omega": omega, "accel": accel, "dwell": dwell, "trials": trials, "fine_deg": fine_deg,
+             "coarse_deg": coarse_deg}
+    u = replace(u, **{k: v for k, v in given.items() if v is not None})
+    if coarse_deg is None and u.coarse_deg < u.fine_deg:
         u = replace(u, coarse_deg=u.fine_deg)
     why = u.problem()
     if why:

@@ -114,7 +114,6 @@ class SetSearch:
         self.palm_mask = {p: self.mask(s for s in self.states if s.palm == p) for p in (LEFT, RIGHT)}
         # per key, the Window of each run (j, k) of its intervals, once chosen (runs)
         self._windows: dict[tuple, dict] = {}
-        self._avoid: tuple = ()   # the current search's avoid_first
 
     def mask(self, states) -> int:
         m = 0
@@ -210,8 +209,8 @@ class SetSearch:
         def bottleneck(label, w):
             return (max(label[0], -w.margin_deg), label[1] + 1)
 
-        self._avoid = tuple(avoid_first)
-        best = self._best(start_m, goal_m, (-math.inf, 0), bottleneck, -math.inf)
+        avoid = tuple(avoid_first)
+        best = self._best(start_m, goal_m, (-math.inf, 0), bottleneck, -math.inf, avoid)
         if best is None:
             return None
         m_star = -best[0][0]
@@ -227,20 +226,21 @@ class SetSearch:
                     + (label[-3] + cost(w), label[-2] + (w.omega is not None), max(label[-1], -w.margin_deg)))
 
         found = self._best(start_m, goal_m, (0,) * (len(bins) + 2) + (-math.inf,), narrow_counts,
-                           m_star - 1e-9)
+                           m_star - 1e-9, avoid)
         steps = self._plan(found[1], start_m)
         if bins and max_motions is not None and len(steps) > max_motions:
             bins = []
             cost = lambda w: 1   # noqa: E731 (narrow_counts reads it): the fewest motions now
-            found = self._best(start_m, goal_m, (0, 0, -math.inf), narrow_counts, m_star - 1e-9)
+            found = self._best(start_m, goal_m, (0, 0, -math.inf), narrow_counts, m_star - 1e-9, avoid)
             steps = self._plan(found[1], start_m)
         return steps
 
-    def _best(self, start_m: int, goal_m: int, label0: tuple, extend, floor: float):
+    def _best(self, start_m: int, goal_m: int, label0: tuple, extend, floor: float, avoid: tuple = ()):
         """Best-first backchaining from the goal: labels (smaller first) start
         at `label0` and grow by `extend(label, window)`, never decreasing
         along a path, so a set popped once with a label dominates every subset
         of it popped later. Windows with a margin below `floor` are not used.
+        No plan starts with a window holding one of `avoid`'s (direction, phi).
         Returns (label, back pointer chain) of the first complete plan, or None."""
         tie = itertools.count()
         # entries: (label, tie, node mask or -1 for START, back pointer)
@@ -265,7 +265,7 @@ class SetSearch:
                     entry_back = (w, pred, node, back)
                     k = extend(label, w)
                     if first_ok == 0 and (start_m & self.palm_mask[start_palm(d)]) & ~pred == 0 \
-                            and not any(d == a and w.phi_lo <= phi <= w.phi_hi for a, phi in self._avoid):
+                            and not any(d == a and w.phi_lo <= phi <= w.phi_hi for a, phi in avoid):
                         heapq.heappush(heap, (k, next(tie), -1, entry_back))
                     heapq.heappush(heap, (k, next(tie), pred, entry_back))
         return None
